@@ -1,0 +1,6 @@
+module Rce {
+  deployment topology Rce {
+    instance cmdDisp
+    command connections instance cmdDisp
+  }
+}

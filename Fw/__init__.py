@@ -1,0 +1,1 @@
+"""The framework: FPP model loading, types, ports, component bases, time, the scheduler."""

@@ -1,0 +1,441 @@
+"""Component base classes generated from the FPP model.
+
+`component_base("Svc.CmdDispatcher")` returns a class carrying F Prime's
+generated names for that component: `<port>_out`, `<port>_handlerBase`,
+`<CMD>_cmdHandler` (to implement), `cmdResponse_out`, `log_<SEVERITY>_<Event>`,
+`tlmWrite_<Channel>`, `paramGet_<Param>`, `regCommands`, `loadParameters`.
+The implementation subclasses it and writes the handlers.
+
+Semantics follow F Prime: sync and guarded input ports run in the caller;
+async ports and async commands are queued and dispatched by the component's
+thread (active) or by an explicit dispatch (queued); the queue is bounded and
+its overflow honours the model's queue-full behaviour.
+"""
+from __future__ import annotations
+
+import heapq
+import itertools
+import logging
+import threading
+from typing import Any, Callable
+
+from Fw.spec import (SEVERITY_VALUES, CommandSpec, ComponentSpec, EventSpec, PortSpec,
+                     format_event, spec_for)
+from Fw.time import Time
+from Fw.types import SerializationError, deserialize_args, serialize_args
+
+log = logging.getLogger("Fw.component")
+
+CMD_OK, CMD_INVALID_OPCODE, CMD_VALIDATION_ERROR, CMD_FORMAT_ERROR, \
+    CMD_EXECUTION_ERROR, CMD_BUSY = "OK", "INVALID_OPCODE", "VALIDATION_ERROR", \
+    "FORMAT_ERROR", "EXECUTION_ERROR", "BUSY"
+
+PARAM_UNINIT, PARAM_VALID, PARAM_INVALID, PARAM_DEFAULT = "UNINIT", "VALID", "INVALID", "DEFAULT"
+
+
+class PortNotConnected(RuntimeError):
+    """An output port was invoked with nothing connected (F Prime asserts here)."""
+
+
+class QueueFullAssert(RuntimeError):
+    """A message arrived at a full queue whose queue-full behaviour is `assert`."""
+
+
+class MessageQueue:
+    """A bounded priority queue of messages (higher priority first, FIFO within one)."""
+
+    def __init__(self, depth: int):
+        self.depth = depth
+        self._heap: list = []
+        self._order = itertools.count()
+        self.high_water = 0
+        self.dropped = 0
+        self._blocked: list = []
+        self.on_put: Callable[[], None] | None = None
+
+    def __len__(self) -> int:
+        return len(self._heap)
+
+    def put(self, priority: int, message: tuple, queue_full: str) -> bool:
+        if len(self._heap) >= self.depth:
+            if queue_full == "drop":
+                self.dropped += 1
+                return False
+            if queue_full == "hook":
+                self.dropped += 1
+                return False
+            if queue_full == "block":
+                # One thread runs the whole simulation, so a sender cannot be suspended.
+                # "block" keeps the no-loss promise: the message waits for room in order.
+                self._blocked.append((priority, message))
+                return True
+            raise QueueFullAssert(f"queue full (depth {self.depth})")
+        heapq.heappush(self._heap, (-priority, next(self._order), message))
+        self.high_water = max(self.high_water, len(self._heap))
+        if self.on_put:
+            self.on_put()
+        return True
+
+    def get(self) -> tuple | None:
+        if not self._heap:
+            return None
+        message = heapq.heappop(self._heap)[2]
+        if self._blocked:
+            priority, waiting = self._blocked.pop(0)
+            heapq.heappush(self._heap, (-priority, next(self._order), waiting))
+        return message
+
+
+class ComponentBase:
+    """Machinery shared by every generated component base."""
+
+    SPEC: ComponentSpec
+    DEFAULT_QUEUE_DEPTH = 10
+
+    def __init__(self, name: str, base_id: int = 0, queue_depth: int | None = None):
+        self.name = name
+        self.base_id = base_id
+        self.runtime = None
+        self._out: dict[str, list[Callable | None]] = {
+            p.name: [None] * p.size for p in self.SPEC.ports.values() if p.direction == "output"}
+        self._lock = threading.RLock()
+        self.queue = (MessageQueue(queue_depth or self.DEFAULT_QUEUE_DEPTH)
+                      if self.SPEC.kind != "passive" else None)
+        self._tlm_last: dict[int, bytes] = {}
+        self._throttle: dict[int, list] = {}
+        self._params: dict[int, list] = {pid: [p.default, PARAM_UNINIT]
+                                         for pid, p in self.SPEC.params.items()}
+        self._thread_wakeup = None
+
+    # ------------------------------------------------------------------ wiring
+    def set_output(self, port: str, num: int, target: Callable) -> None:
+        if port not in self._out:
+            raise KeyError(f"{self.name} has no output port {port}")
+        if not 0 <= num < len(self._out[port]):
+            raise IndexError(f"{self.name}.{port} has no port number {num}")
+        self._out[port][num] = target
+
+    def input_entry(self, port: str, num: int) -> Callable:
+        """The callable an upstream output port invokes for (port, num)."""
+        spec = self.SPEC.ports.get(port)
+        if spec is None or spec.direction != "input":
+            raise KeyError(f"{self.name} has no input port {port}")
+        if not 0 <= num < spec.size:
+            raise IndexError(f"{self.name}.{port} has no port number {num}")
+        entry = getattr(self, f"{port}_handlerBase")
+        return lambda *args: entry(num, *args)
+
+    def _call_out(self, port: str, num: int, *args):
+        targets = self._out[port]
+        if not 0 <= num < len(targets):
+            raise IndexError(f"{self.name}.{port}: no port number {num}")
+        target = targets[num]
+        if target is None:
+            raise PortNotConnected(f"{self.name}.{port}[{num}] is not connected")
+        return target(*args)
+
+    def _is_connected(self, port: str, num: int) -> bool:
+        targets = self._out.get(port, [])
+        return 0 <= num < len(targets) and targets[num] is not None
+
+    # ----------------------------------------------------------------- running
+    def start(self, runtime) -> None:
+        """Starts the component's thread (active) in the runtime's scheduler."""
+        self.runtime = runtime
+        if self.SPEC.kind == "active":
+            self._thread_wakeup = runtime.event()
+            self.queue.on_put = self._wake
+            runtime.process(self._thread())
+
+    def _wake(self) -> None:
+        if self._thread_wakeup is not None and not self._thread_wakeup.triggered:
+            self._thread_wakeup.succeed()
+
+    def _thread(self):
+        while True:
+            while len(self.queue):
+                self.dispatch_one()
+            self._thread_wakeup = self.runtime.event()
+            yield self._thread_wakeup
+
+    def dispatch_one(self) -> bool:
+        """Handles one queued message; False if the queue was empty."""
+        message = self.queue.get()
+        if message is None:
+            return False
+        kind = message[0]
+        if kind == "port":
+            _, port, num, args = message
+            getattr(self, f"{port}_handler")(num, *args)
+        else:
+            _, command, op_code, cmd_seq, args = message
+            self._run_command(command, op_code, cmd_seq, args)
+        return True
+
+    def dispatch_all(self) -> int:
+        count = 0
+        while self.dispatch_one():
+            count += 1
+        return count
+
+    def _enqueue(self, port: PortSpec | CommandSpec, message: tuple) -> None:
+        ok = self.queue.put(port.priority, message, port.queue_full)
+        if not ok and port.queue_full == "hook":
+            hook = getattr(self, f"{port.name}_overflowHook", None)
+            if hook is not None:
+                hook(*message[2:])
+        elif not ok:
+            log.warning("%s: queue full, dropped a message for %s", self.name, port.name)
+
+    # ---------------------------------------------------------------- commands
+    def _cmd_in(self, num: int, op_code: int, cmd_seq: int, args: bytes) -> None:
+        command = self.SPEC.commands.get(op_code - self.base_id)
+        if command is None:
+            self.cmdResponse_out(op_code, cmd_seq, CMD_INVALID_OPCODE)
+            return
+        if command.kind == "async":
+            self._enqueue(command, ("cmd", command, op_code, cmd_seq, bytes(args)))
+        elif command.kind == "guarded":
+            with self._lock:
+                self._run_command(command, op_code, cmd_seq, args)
+        else:
+            self._run_command(command, op_code, cmd_seq, args)
+
+    def _run_command(self, command: CommandSpec, op_code: int, cmd_seq: int, args: bytes) -> None:
+        try:
+            values = deserialize_args(command.args, args, command.name)
+        except SerializationError as error:
+            log.warning("%s: %s", self.name, error)
+            self.cmdResponse_out(op_code, cmd_seq, CMD_FORMAT_ERROR)
+            return
+        if command.param is not None:
+            self._param_command(command, op_code, cmd_seq, values)
+            return
+        getattr(self, f"{command.name}_cmdHandler")(op_code, cmd_seq, *values)
+
+    def send_command(self, op_code: int, cmd_seq: int, *values) -> None:
+        """Runs a command with Python values (validated against the model), as a sequence would."""
+        command = self.SPEC.commands.get(op_code - self.base_id)
+        if command is None:
+            raise KeyError(f"{self.name}: no opcode 0x{op_code:x}")
+        args = serialize_args(command.args, values, command.name)
+        self._cmd_in(0, op_code, cmd_seq, args)
+
+    def cmdResponse_out(self, opCode: int, cmdSeq: int, response: str) -> None:
+        port = self.SPEC.special_port("cmd_resp")
+        self._call_out(port.name, 0, opCode, cmdSeq, response)
+
+    def regCommands(self) -> None:
+        port = self.SPEC.special_port("cmd_reg")
+        if port is None:
+            return
+        for opcode in self.SPEC.commands:
+            self._call_out(port.name, 0, self.base_id + opcode)
+
+    def opcode(self, name: str) -> int:
+        """The global opcode of one of this component's commands."""
+        for local, command in self.SPEC.commands.items():
+            if command.name == name:
+                return self.base_id + local
+        raise KeyError(f"{self.name} has no command {name}")
+
+    # -------------------------------------------------------------- parameters
+    def loadParameters(self) -> None:
+        port = self.SPEC.special_port("prm_get")
+        if port is None:
+            return
+        for pid, param in self.SPEC.params.items():
+            valid, data = self._call_out(port.name, 0, self.base_id + pid)
+            entry = self._params[pid]
+            if valid == PARAM_VALID:
+                try:
+                    value, end = param.codec.deserialize(data, 0, param.name)
+                    if end != len(data):
+                        raise SerializationError(f"{param.name}: trailing bytes")
+                    entry[:] = [value, PARAM_VALID]
+                except SerializationError as error:
+                    log.warning("%s: stored parameter %s is corrupt: %s", self.name, param.name, error)
+                    entry[:] = [param.default, PARAM_INVALID]
+            else:
+                entry[:] = [param.default, PARAM_DEFAULT]
+            self.parameterUpdated(self.base_id + pid)
+        self.parametersLoaded()
+
+    def _param_command(self, command: CommandSpec, op_code: int, cmd_seq: int, values) -> None:
+        param = command.param
+        if command.param_action == "set":
+            self._params[param.id][:] = [values[0], PARAM_VALID]
+            self.parameterUpdated(self.base_id + param.id)
+            self.cmdResponse_out(op_code, cmd_seq, CMD_OK)
+            return
+        port = self.SPEC.special_port("prm_set")
+        if port is None or not self._is_connected(port.name, 0):
+            self.cmdResponse_out(op_code, cmd_seq, CMD_EXECUTION_ERROR)
+            return
+        value = self._params[param.id][0]
+        self._call_out(port.name, 0, self.base_id + param.id, param.codec.serialize(value))
+        self.cmdResponse_out(op_code, cmd_seq, CMD_OK)
+
+    def parameterUpdated(self, id: int) -> None:
+        """Called after a parameter changed (override to react)."""
+
+    def parametersLoaded(self) -> None:
+        """Called after loadParameters (override to react)."""
+
+    # ------------------------------------------------------------ time, events
+    def getTime(self) -> Time:
+        port = self.SPEC.special_port("time")
+        if port is None or not self._is_connected(port.name, 0):
+            return Time()
+        return self._call_out(port.name, 0)
+
+    def _log(self, event: EventSpec, values: tuple) -> None:
+        if event.throttle is not None and self._throttled(event):
+            return
+        args = serialize_args(event.args, values, event.name)
+        time = self.getTime()
+        event_id = self.base_id + event.id
+        port = self.SPEC.special_port("log")
+        if port is not None and self._is_connected(port.name, 0):
+            self._call_out(port.name, 0, event_id, time, event.severity, args)
+        text_port = self.SPEC.special_port("log_text")
+        if text_port is not None and self._is_connected(text_port.name, 0):
+            text = format_event(event.format, event.args, list(values))
+            self._call_out(text_port.name, 0, event_id, time, event.severity, text)
+
+    def _throttled(self, event: EventSpec) -> bool:
+        state = self._throttle.setdefault(event.id, [0, None])
+        if event.throttle_every_us is not None and state[1] is not None:
+            now = self.getTime().microseconds
+            if now - state[1] >= event.throttle_every_us:
+                state[:] = [0, None]
+        if state[0] >= event.throttle:
+            return True
+        state[0] += 1
+        if state[1] is None:
+            state[1] = self.getTime().microseconds
+        return False
+
+    def _throttle_clear(self, event: EventSpec) -> None:
+        self._throttle.pop(event.id, None)
+
+    # --------------------------------------------------------------- telemetry
+    def _tlm_write(self, channel, value, time: Time | None) -> None:
+        data = channel.codec.serialize(value, channel.name)
+        if channel.on_change and self._tlm_last.get(channel.id) == data:
+            return
+        self._tlm_last[channel.id] = data
+        port = self.SPEC.special_port("tlm")
+        if port is None or not self._is_connected(port.name, 0):
+            return
+        self._call_out(port.name, 0, self.base_id + channel.id, time or self.getTime(), data)
+
+
+def _make_output(port: PortSpec):
+    def out(self, portNum: int, *args):
+        return self._call_out(port.name, portNum, *args)
+    out.__name__ = f"{port.name}_out"
+    out.__doc__ = f"Invokes output port {port.name} ({port.port_type})."
+    return out
+
+
+def _make_input(port: PortSpec):
+    name = port.name
+    if port.role == "cmd_in":
+        def entry(self, portNum: int, opCode: int, cmdSeq: int, args: bytes):
+            self._cmd_in(portNum, opCode, cmdSeq, args)
+    elif port.kind == "async":
+        def entry(self, portNum: int, *args):
+            self._enqueue(port, ("port", name, portNum, args))
+    elif port.kind == "guarded":
+        def entry(self, portNum: int, *args):
+            with self._lock:
+                return getattr(self, f"{name}_handler")(portNum, *args)
+    else:
+        def entry(self, portNum: int, *args):
+            return getattr(self, f"{name}_handler")(portNum, *args)
+    entry.__name__ = f"{name}_handlerBase"
+    return entry
+
+
+def _missing(name: str, what: str):
+    def handler(self, *args):
+        raise NotImplementedError(f"{type(self).__name__} does not implement {what} {name}")
+    handler.__name__ = name
+    handler.__isabstractmethod__ = True
+    return handler
+
+
+def _make_log(event: EventSpec):
+    def log_event(self, *args):
+        self._log(event, args)
+    log_event.__name__ = f"log_{event.severity}_{event.name}"
+    log_event.__doc__ = f'Emits event {event.name}: "{event.format}".'
+
+    def clear(self):
+        self._throttle_clear(event)
+    clear.__name__ = f"log_{event.severity}_{event.name}_ThrottleClear"
+    return log_event, clear
+
+
+def _make_tlm(channel):
+    def write(self, value, time: Time | None = None):
+        self._tlm_write(channel, value, time)
+    write.__name__ = f"tlmWrite_{channel.name}"
+    return write
+
+
+def _make_param_get(param):
+    def get(self):
+        value, valid = self._params[param.id]
+        return value, valid
+    get.__name__ = f"paramGet_{param.name}"
+    return get
+
+
+_BASES: dict[str, type] = {}
+
+
+def component_base(qualified_name: str) -> type:
+    """The generated base class of an FPP component (built from the model once)."""
+    spec = spec_for(qualified_name)
+    key = f"{qualified_name}@{id(spec)}"
+    if key in _BASES:
+        return _BASES[key]
+    ns: dict[str, Any] = {"SPEC": spec, "__doc__": f"Generated base of {qualified_name}."}
+    for port in spec.ports.values():
+        if port.direction == "output":
+            if port.role is None:
+                ns[f"{port.name}_out"] = _make_output(port)
+            ns[f"isConnected_{port.name}_OutputPort"] = (
+                lambda self, portNum, _p=port.name: self._is_connected(_p, portNum))
+            ns[f"getNum_{port.name}_OutputPorts"] = (lambda self, _n=port.size: _n)
+        else:
+            ns[f"{port.name}_handlerBase"] = _make_input(port)
+            if port.role is None:
+                ns[f"{port.name}_handler"] = _missing(f"{port.name}_handler", "input port handler")
+            ns[f"getNum_{port.name}_InputPorts"] = (lambda self, _n=port.size: _n)
+    for command in spec.commands.values():
+        if command.param is None:
+            ns[f"{command.name}_cmdHandler"] = _missing(f"{command.name}_cmdHandler", "command handler")
+    for event in spec.events.values():
+        log_event, clear = _make_log(event)
+        ns[log_event.__name__] = log_event
+        ns[clear.__name__] = clear
+    for channel in spec.channels.values():
+        ns[f"tlmWrite_{channel.name}"] = _make_tlm(channel)
+    for param in spec.params.values():
+        ns[f"paramGet_{param.name}"] = _make_param_get(param)
+    cls = type(f"{spec.name}ComponentBase", (ComponentBase,), ns)
+    _BASES[key] = cls
+    return cls
+
+
+def unimplemented(cls: type) -> list[str]:
+    """The generated handlers an implementation class leaves unimplemented."""
+    missing = []
+    for name in dir(cls):
+        attr = getattr(cls, name, None)
+        if callable(attr) and getattr(attr, "__isabstractmethod__", False):
+            missing.append(name)
+    return missing

@@ -1,0 +1,152 @@
+"""The scheduler: deterministic discrete-event simulation in virtual time (SimPy).
+
+The clock is an integer count of microseconds. In virtual mode a run goes as
+fast as the host allows and is repeatable; in paced mode the same topology is
+tied to the wall clock (optionally accelerated) for live ground sessions, and
+other threads (the TCP link) hand work to the scheduler through `post`, which
+a poller drains inside the simulation so components only ever run on the
+scheduler's thread.
+"""
+from __future__ import annotations
+
+import collections
+import threading
+from typing import Callable, Generator
+
+import simpy
+import simpy.rt
+
+from Fw.time import TB_WORKSTATION_TIME, Time
+
+US_PER_S = 1_000_000
+
+# 2026-01-01T00:00:00Z: a fixed epoch keeps virtual runs repeatable.
+DEFAULT_EPOCH_S = 1_767_225_600
+
+
+def seconds(value: float) -> int:
+    """Seconds to the scheduler's integer microseconds."""
+    return int(round(value * US_PER_S))
+
+
+class Timer:
+    """A scheduled callback that can be cancelled before it fires."""
+
+    def __init__(self):
+        self.cancelled = False
+        self.fired = False
+
+    def cancel(self) -> None:
+        self.cancelled = True
+
+
+class Runtime:
+    def __init__(self, *, paced: bool = False, acceleration: float = 1.0,
+                 epoch_s: int | None = None, time_base: int = TB_WORKSTATION_TIME,
+                 poll_us: int = 2_000):
+        if acceleration <= 0:
+            raise ValueError(f"acceleration must be positive, got {acceleration}")
+        self.paced = paced
+        self.acceleration = acceleration
+        if paced:
+            # One simulation unit is one microsecond.
+            self.env = simpy.rt.RealtimeEnvironment(factor=1e-6 / acceleration, strict=False)
+        else:
+            self.env = simpy.Environment()
+        if epoch_s is None:
+            import time as _time
+            epoch_s = int(_time.time()) if paced else DEFAULT_EPOCH_S
+        self.epoch_us = epoch_s * US_PER_S
+        self.time_base = time_base
+        self.poll_us = poll_us
+        self._posted: collections.deque = collections.deque()
+        self._poller_started = False
+        self._stop = threading.Event()
+
+    # ------------------------------------------------------------------ clock
+    @property
+    def now_us(self) -> int:
+        return int(self.env.now)
+
+    def now_time(self) -> Time:
+        return Time.from_microseconds(self.epoch_us + self.now_us, self.time_base)
+
+    # ------------------------------------------------------------- scheduling
+    def event(self) -> simpy.Event:
+        return self.env.event()
+
+    def process(self, generator: Generator) -> simpy.Process:
+        return self.env.process(generator)
+
+    def timeout(self, delay_us: int) -> simpy.Event:
+        return self.env.timeout(int(delay_us))
+
+    def after(self, delay_us: int, callback: Callable, *args) -> Timer:
+        """Calls callback(*args) after delay_us of virtual time."""
+        if delay_us < 0:
+            raise ValueError(f"negative delay {delay_us}")
+        timer = Timer()
+
+        def fire(_event):
+            if not timer.cancelled:
+                timer.fired = True
+                callback(*args)
+        self.env.timeout(int(delay_us)).callbacks.append(fire)
+        return timer
+
+    def every(self, period_us: int, callback: Callable, *args) -> Timer:
+        """Calls callback(*args) every period_us, first after one period."""
+        if period_us <= 0:
+            raise ValueError(f"period must be positive, got {period_us}")
+        timer = Timer()
+
+        def loop():
+            while not timer.cancelled:
+                yield self.env.timeout(int(period_us))
+                if not timer.cancelled:
+                    callback(*args)
+        self.env.process(loop())
+        return timer
+
+    # ------------------------------------------------- other threads -> scheduler
+    def post(self, callback: Callable, *args) -> None:
+        """Thread-safe: runs callback(*args) on the scheduler's thread soon."""
+        self._posted.append((callback, args))
+
+    def enable_external_input(self) -> None:
+        if self._poller_started:
+            return
+        self._poller_started = True
+
+        def poller():
+            while True:
+                while self._posted:
+                    callback, args = self._posted.popleft()
+                    callback(*args)
+                yield self.env.timeout(self.poll_us)
+        self.env.process(poller())
+
+    # ------------------------------------------------------------------ runs
+    def run_until(self, until_us: int) -> None:
+        self.env.run(until=int(until_us))
+
+    def run_for(self, duration_us: int) -> None:
+        self.env.run(until=self.now_us + int(duration_us))
+
+    def run_until_event(self, event: simpy.Event, limit_us: int | None = None) -> bool:
+        """Runs until event fires (True) or the limit passes (False)."""
+        if limit_us is None:
+            self.env.run(until=event)
+            return True
+        deadline = self.env.timeout(int(limit_us))
+        self.env.run(until=self.env.any_of([event, deadline]))
+        return event.triggered
+
+    def stop(self) -> None:
+        """Thread-safe: ends run_forever."""
+        self._stop.set()
+
+    def run_forever(self, slice_us: int = 100_000) -> None:
+        """Runs (paced) until stop() is called."""
+        while not self._stop.is_set():
+            self.run_for(slice_us)
