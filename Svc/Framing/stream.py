@@ -126,6 +126,13 @@ class StreamDeframer(ProblemReporter, ABC):
                 keep = self._partial_token_tail(buf, pos)
                 self._garbage(end - keep - pos)
                 return end - keep
+            if match.lastgroup == "frame":
+                # A candidate inside an unfinished sync token at the buffer end (the keepalive's space is
+                # 0x20, a TC frame start) must wait until the token completes or proves to be garbage.
+                tail_start = end - self._partial_token_tail(buf, pos)
+                if tail_start < match.start():
+                    self._garbage(tail_start - pos)
+                    return tail_start
             self._garbage(match.start() - pos)
             pos = match.start()
             if match.lastgroup == "keepalive":
