@@ -1,0 +1,218 @@
+"""``match``: register the rover orthomosaic on the orbital map over a search disk.
+
+Pipeline: resample the orthomosaic onto the map grid (resolution and easting
+scale), score every integer offset in the search disk with the chosen
+appearance measure plus the weighted DEM term, take the minimum, refine it
+with a quadratic fit and judge the surface (confidence).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+from scipy import ndimage
+
+from . import baselines, census, confidence, demcost, relight
+from .errors import InputError, SearchRegionError
+from .geometry import easting_scale
+from .model import MatchResult, OrbitalMap, Orthomosaic, _pair
+from .resample import extract, to_map_grid, valid_bbox
+from .subpixel import quadratic_peak
+
+METHODS = ("census", "ncc", "mi", "dem")
+
+# Default weights of the appearance and DEM costs per method.  The census
+# cost is a mismatch fraction (about 0.5 for unrelated images), the DEM cost
+# an RMS residual in metres; 1.0 : 0.5 puts more weight on appearance, as the
+# paper does, and was the best of the weight sweep in the benchmark (README).
+# The baselines are plain appearance correlators (as compared in the paper's
+# Fig. 8), so their DEM weight is 0 unless given.
+DEFAULT_WEIGHTS = {
+    "census": (1.0, 0.5),
+    "ncc": (1.0, 0.0),
+    "mi": (1.0, 0.0),
+    "dem": (0.0, 1.0),
+}
+
+_OPTIONS = {"appearance_weight", "dem_weight", "min_overlap", "relight", "mi_bins", "workers",
+            "exclusion_m", "ambiguity_threshold", "width_level", "floor_m", "width_gain"}
+
+
+def match(orbital: OrbitalMap, ortho: Orthomosaic, *, prior: tuple[float, float],
+          search_radius_m: float = 30.0, method: str = "census", **options: Any) -> MatchResult:
+    """Estimate the rover position on ``orbital`` from ``ortho`` near ``prior``.
+
+    Options: ``appearance_weight``, ``dem_weight`` (see DEFAULT_WEIGHTS),
+    ``min_overlap`` (fraction of the template that must overlap valid map
+    data, default 0.5), ``relight`` (bool: re-shade the map for the rover's
+    sun from the DEM; needs both suns), ``mi_bins`` (16), ``workers`` (FFT
+    threads, 1), and the ConfidenceModel fields.
+    """
+    t_start = time.perf_counter()
+    if not isinstance(orbital, OrbitalMap):
+        raise InputError(f"orbital must be an OrbitalMap, got {type(orbital).__name__}")
+    if not isinstance(ortho, Orthomosaic):
+        raise InputError(f"ortho must be an Orthomosaic, got {type(ortho).__name__}")
+    prior_en = _pair("prior", prior)
+    try:
+        radius = float(search_radius_m)
+    except (TypeError, ValueError):
+        raise InputError(f"search_radius_m must be a number, got {search_radius_m!r}") from None
+    res = orbital.appearance_res_m
+    if not (math.isfinite(radius) and radius >= 2 * res):
+        raise InputError(f"search_radius_m must be finite and at least two map pixels, got {search_radius_m!r}")
+    if method not in METHODS:
+        raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    unknown = set(options) - _OPTIONS
+    if unknown:
+        raise InputError(f"unknown option(s) {sorted(unknown)} for match()")
+    wa, wd = DEFAULT_WEIGHTS[method]
+    wa = float(options.get("appearance_weight", wa))
+    wd = float(options.get("dem_weight", wd))
+    if not (math.isfinite(wa) and math.isfinite(wd) and wa >= 0 and wd >= 0 and wa + wd > 0):
+        raise InputError(f"weights must be finite, non-negative and not both zero, got {wa}, {wd}")
+    if method == "dem":
+        wa = 0.0
+    min_overlap = float(options.get("min_overlap", 0.5))
+    if not 0.0 < min_overlap <= 1.0:
+        raise InputError(f"min_overlap must be in (0, 1], got {min_overlap}")
+    workers = int(options.get("workers", 1))
+    conf_model = confidence.ConfidenceModel(**{
+        k: float(options[k]) for k in ("exclusion_m", "ambiguity_threshold", "width_level",
+                                       "floor_m", "width_gain") if k in options})
+
+    _check_disk_on_map(orbital, prior_en, radius)
+    k_east = easting_scale(ortho.latitude_deg, orbital.latitude_true_scale_deg)
+    rp = int(math.floor(radius / res + 1e-9))
+    e0, n0 = orbital.origin
+    pr, pc = (n0 - prior_en[1]) / res, (prior_en[0] - e0) / res
+
+    # --- appearance template on the map grid, rover at its centre ---
+    ta, tav = to_map_grid(ortho.appearance, ortho.appearance_valid, ortho.res_m, res, k_east)
+    ty, tx = ta.shape[0] / 2, ta.shape[1] / 2
+    if method == "census":
+        t_codes_full = census.census_transform(ta, tav)
+        keep = (t_codes_full != 0).any(axis=0)
+    else:
+        keep = tav
+    if keep.sum() < 9:
+        raise InputError("the orthomosaic has too little valid appearance data to match (fewer than 9 pixels)")
+    b = valid_bbox(keep)
+    h, w = b[1] - b[0], b[3] - b[2]
+    ty, tx = ty - b[0], tx - b[2]
+    r0, c0 = int(round(pr - ty)), int(round(pc - tx))
+
+    disk = _disk(rp)
+    app = None
+    if wa > 0:
+        # One-pixel margin so that map census fields at the region border see
+        # their real neighbours; it is cropped after the transform.
+        reg, regv = extract(orbital.appearance, orbital.appearance_valid,
+                            r0 - rp - 1, c0 - rp - 1, h + 2 * rp + 2, w + 2 * rp + 2)
+        if not regv.any():
+            raise SearchRegionError("the search disk lies entirely in the masked area of the map")
+        if options.get("relight"):
+            reg = relight.relight_region(orbital, reg, regv, r0 - rp - 1, c0 - rp - 1, ortho.sun)
+        if method == "census":
+            m_codes = census.census_transform(reg, regv)[:, 1:-1, 1:-1]
+            t_codes = t_codes_full[:, b[0]:b[1], b[2]:b[3]]
+            mism, cnt = census.hamming_counts(t_codes, m_codes, workers=workers)
+            total = int((t_codes != 0).sum())
+            with np.errstate(invalid="ignore", divide="ignore"):
+                app = mism / cnt
+            app[cnt < min_overlap * total] = np.nan
+        else:
+            t = np.where(tav, ta, 0.0)[b[0]:b[1], b[2]:b[3]].astype(np.float64)
+            tv = tav[b[0]:b[1], b[2]:b[3]]
+            m, mv = reg[1:-1, 1:-1], regv[1:-1, 1:-1]
+            if method == "ncc":
+                app = baselines.ncc_cost_surface(t, tv, m, mv, min_overlap=min_overlap)
+            else:
+                bins = int(options.get("mi_bins", 16))
+                if not 2 <= bins <= 64:
+                    raise InputError(f"mi_bins must be between 2 and 64, got {bins}")
+                app = baselines.mi_cost_surface(t, tv, m, mv, bins=bins, min_overlap=min_overlap)
+
+    dem = None
+    dem_used = False
+    if wd > 0:
+        dem = _dem_surface(orbital, ortho, k_east, r0, c0, rp, ty, tx, min_overlap)
+        dem_used = dem is not None
+        if dem is None and method == "dem":
+            raise InputError("method 'dem' needs valid DEM data in both the orthomosaic and the map")
+
+    surface = np.zeros((2 * rp + 1, 2 * rp + 1))
+    if app is not None:
+        surface += wa * app
+    if dem is not None:
+        surface += wd * dem
+    surface[~disk] = np.nan
+    if not np.isfinite(surface).any():
+        raise SearchRegionError(
+            "no offset in the search disk overlaps enough valid map data: the disk lies outside the "
+            "map or in its masked area")
+    i, j = np.unravel_index(int(np.nanargmin(surface)), surface.shape)
+    dy, dx, _ = quadratic_peak(surface, i, j)
+    conf = confidence.assess(surface, i, j, res, conf_model)
+    ambiguous = conf.ambiguous
+    if math.hypot(i - rp, j - rp) > rp - 1.5:
+        # A minimum on the rim of the disk is most likely the slope of a
+        # basin outside the search region, not the rover's position.
+        ambiguous = True
+    row = r0 + (i - rp) + dy + ty
+    col = c0 + (j - rp) + dx + tx
+    east, north = e0 + col * res, n0 - row * res
+    return MatchResult(
+        easting=float(east), northing=float(north),
+        offset=(float(east - prior_en[0]), float(north - prior_en[1])),
+        quality=conf.quality, ambiguous=bool(ambiguous), uncertainty_m=conf.uncertainty_m,
+        surface=surface, elapsed_s=time.perf_counter() - t_start, method=method, prior=prior_en,
+        search_radius_m=radius, surface_res_m=res,
+        surface_center=(float(e0 + (c0 + tx) * res), float(n0 - (r0 + ty) * res)),
+        best_score=float(surface[i, j]), second_score=conf.second_score, peak_width_m=conf.width_m,
+        dem_used=dem_used, easting_scale=k_east,
+        weights={"appearance": wa if app is not None else 0.0, "dem": wd if dem_used else 0.0})
+
+
+def _disk(rp: int) -> np.ndarray:
+    yy, xx = np.mgrid[-rp:rp + 1, -rp:rp + 1]
+    return yy * yy + xx * xx <= rp * rp
+
+
+def _check_disk_on_map(orbital: OrbitalMap, prior: tuple[float, float], radius: float) -> None:
+    e_min, e_max, n_min, n_max = orbital.bounds()
+    de = max(e_min - prior[0], 0.0, prior[0] - e_max)
+    dn = max(n_min - prior[1], 0.0, prior[1] - n_max)
+    if math.hypot(de, dn) > radius:
+        raise SearchRegionError(
+            f"the search disk (prior {prior[0]:.2f} E, {prior[1]:.2f} N, radius {radius:g} m) lies "
+            f"outside the map extent E [{e_min:.2f}, {e_max:.2f}], N [{n_min:.2f}, {n_max:.2f}]")
+
+
+def _dem_surface(orbital: OrbitalMap, ortho: Orthomosaic, k_east: float, r0: int, c0: int, rp: int,
+                 ty: float, tx: float, min_overlap: float) -> np.ndarray | None:
+    """DEM RMS cost at every appearance offset (bilinear from the DEM-pixel placements)."""
+    res, dres = orbital.appearance_res_m, orbital.dem_res_m
+    td, tdv = to_map_grid(ortho.dem, ortho.dem_valid, ortho.dem_res_m, dres, k_east)
+    if tdv.sum() < 3:
+        return None
+    tdy, tdx = td.shape[0] / 2, td.shape[1] / 2
+    b = valid_bbox(tdv)
+    td, tdv = td[b[0]:b[1], b[2]:b[3]], tdv[b[0]:b[1], b[2]:b[3]]
+    tdy, tdx = tdy - b[0], tdx - b[2]
+    hd, wd = td.shape
+    offs = np.arange(-rp, rp + 1)
+    p = (r0 + offs + ty) * res / dres - tdy  # DEM placement row of each appearance offset row
+    q = (c0 + offs + tx) * res / dres - tdx
+    i0, i1 = int(math.floor(p[0])) - 1, int(math.ceil(p[-1])) + 1
+    j0, j1 = int(math.floor(q[0])) - 1, int(math.ceil(q[-1])) + 1
+    reg, regv = extract(orbital.dem, orbital.dem_valid, i0, j0, i1 - i0 + hd, j1 - j0 + wd)
+    if regv.sum() < 3:
+        return None
+    cost = demcost.dem_rms_surface(np.where(tdv, td, 0.0).astype(np.float64), tdv, reg, regv,
+                                   min_overlap=min_overlap)
+    pp, qq = np.meshgrid(p - i0, q - j0, indexing="ij")
+    return ndimage.map_coordinates(cost, [pp, qq], order=1, mode="constant", cval=np.nan)

@@ -1,0 +1,190 @@
+"""Synthetic Mars-like terrain ("worlds"), deterministic from a seed.
+
+A world is a fine heightfield plus albedo on a regular grid in true metres
+(rows south, columns east) with the map coordinates of its top-left corner.
+Kinds:
+
+rocky   rolling relief, a power-law population of rocks, bedrock patches
+plains  low, smooth relief with weak albedo variation and few rocks
+        (feature-poor)
+dunes   periodic asymmetric ridges with little else (repetitive)
+tracks  moderately rocky terrain crossed by fresh rover wheel tracks that are
+        not in the orbital image (``dem_orbital``/``albedo_orbital`` hold the
+        terrain as the orbiter saw it)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from scipy import ndimage
+
+KINDS = ("rocky", "plains", "dunes", "tracks")
+
+# Map coordinates of the Jezero Crater area in the Jezero equidistant
+# cylindrical projection, so tests exercise realistic (large) coordinates.
+JEZERO_EASTING_M = 4_354_000.0
+JEZERO_NORTHING_M = 1_093_000.0
+JEZERO_LATITUDE_DEG = 18.44
+
+
+@dataclasses.dataclass
+class World:
+    """A terrain patch.  ``dem`` and ``albedo`` are float32 (rows south, columns east)."""
+
+    kind: str
+    seed: int
+    dem: np.ndarray
+    albedo: np.ndarray
+    res_m: float
+    origin: tuple[float, float]
+    latitude_deg: float = JEZERO_LATITUDE_DEG
+    dem_orbital: np.ndarray | None = None
+    albedo_orbital: np.ndarray | None = None
+    track_path: np.ndarray | None = None  # (n, 2) true metres (x east, y south) from the corner
+
+    @property
+    def size_m(self) -> tuple[float, float]:
+        return (self.dem.shape[0] * self.res_m, self.dem.shape[1] * self.res_m)
+
+    def orbital_surface(self) -> tuple[np.ndarray, np.ndarray]:
+        """(dem, albedo) as seen when the orbital image was taken."""
+        return (self.dem if self.dem_orbital is None else self.dem_orbital,
+                self.albedo if self.albedo_orbital is None else self.albedo_orbital)
+
+
+def fractal_noise(rng: np.random.Generator, shape: tuple[int, int], res_m: float, beta: float,
+                  min_wavelength_m: float = 0.0, max_wavelength_m: float = 1e9) -> np.ndarray:
+    """Zero-mean, unit-std Gaussian noise with power spectrum ~ f^-beta in a wavelength band."""
+    fy = np.fft.fftfreq(shape[0], res_m)[:, None]
+    fx = np.fft.rfftfreq(shape[1], res_m)[None, :]
+    f = np.hypot(fy, fx)
+    f[0, 0] = np.inf
+    amp = f ** (-beta / 2.0)
+    amp[(f > 1.0 / max(min_wavelength_m, 1e-9)) | (f < 1.0 / max_wavelength_m)] = 0.0
+    spec = (rng.standard_normal(f.shape) + 1j * rng.standard_normal(f.shape)) * amp
+    out = np.fft.irfft2(spec, s=shape)
+    s = out.std()
+    return (out - out.mean()) / (s if s > 0 else 1.0)
+
+
+def _add_rocks(rng: np.random.Generator, dem: np.ndarray, albedo: np.ndarray, res_m: float,
+               density_per_m2: float, d_min: float, d_max: float, alpha: float = 2.5) -> None:
+    """Stamp half-ellipsoid rocks with a power-law size distribution (in place)."""
+    h, w = dem.shape
+    n = rng.poisson(density_per_m2 * h * w * res_m * res_m)
+    u = rng.random(n)
+    # inverse CDF of a truncated power law p(d) ~ d^-alpha
+    a1 = 1.0 - alpha
+    d = (d_min ** a1 + u * (d_max ** a1 - d_min ** a1)) ** (1.0 / a1)
+    ys, xs = rng.random(n) * h, rng.random(n) * w
+    heights = d * rng.uniform(0.3, 0.6, n)
+    elong = rng.uniform(0.7, 1.0, n)
+    angle = rng.uniform(0, math.pi, n)
+    tone = rng.uniform(-0.08, 0.10, n)
+    for k in range(n):
+        rad = d[k] / 2 / res_m
+        r = int(math.ceil(rad)) + 1
+        y0, x0 = int(ys[k]), int(xs[k])
+        ya, yb, xa, xb = max(y0 - r, 0), min(y0 + r + 1, h), max(x0 - r, 0), min(x0 + r + 1, w)
+        if ya >= yb or xa >= xb:
+            continue
+        yy, xx = np.mgrid[ya:yb, xa:xb]
+        dy, dx = yy + 0.5 - ys[k], xx + 0.5 - xs[k]
+        c, s = math.cos(angle[k]), math.sin(angle[k])
+        u1, u2 = (c * dx + s * dy) / rad, (-s * dx + c * dy) / (rad * elong[k])
+        q = 1.0 - u1 * u1 - u2 * u2
+        inside = q > 0
+        bump = heights[k] * np.sqrt(np.where(inside, q, 0.0))
+        patch = dem[ya:yb, xa:xb]
+        base = patch[inside].min() if inside.any() else 0.0
+        top = np.where(inside, base + bump, -np.inf)
+        np.maximum(patch, top, out=patch)
+        albedo[ya:yb, xa:xb][inside] += tone[k]
+
+
+def _tracks(rng: np.random.Generator, shape: tuple[int, int], res_m: float
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """A gently curving drive through the centre: (path (n, 2) metres, depth map 0..1)."""
+    h, w = shape
+    heading = rng.uniform(0, 2 * math.pi)
+    curv = rng.uniform(-0.01, 0.01)
+    s = np.arange(-0.75 * max(h, w) * res_m, 0.75 * max(h, w) * res_m, 0.5)
+    ang = heading + curv * s
+    dx, dy = np.cos(ang) * 0.5, np.sin(ang) * 0.5
+    x = w * res_m / 2 + np.cumsum(dx) - np.cumsum(dx)[len(s) // 2]
+    y = h * res_m / 2 + np.cumsum(dy) - np.cumsum(dy)[len(s) // 2]
+    path = np.stack([x, y], axis=1)
+    # distance of every cell to the path: rasterise a dense sampling of it
+    # and take the Euclidean distance transform (exact to a cell)
+    dense = np.concatenate([path + t * np.stack([dx, dy], 1) for t in np.linspace(0, 1, 8)])
+    cells = np.floor(dense / res_m).astype(int)
+    keep = (cells[:, 0] >= 0) & (cells[:, 0] < w) & (cells[:, 1] >= 0) & (cells[:, 1] < h)
+    off_path = np.ones(shape, bool)
+    off_path[cells[keep, 1], cells[keep, 0]] = False
+    dist = ndimage.distance_transform_edt(off_path) * res_m
+    half_gauge, half_width = 1.2, 0.23  # wheel track centres 2.4 m apart, 0.46 m wide
+    depth = np.clip(1.0 - np.abs(dist - half_gauge) / half_width, 0.0, 1.0) ** 0.5
+    return path, depth
+
+
+def make_world(kind: str, seed: int, *, size_m: float = 128.0, res_m: float = 0.125,
+               origin: tuple[float, float] | None = None,
+               latitude_deg: float = JEZERO_LATITUDE_DEG) -> World:
+    """A deterministic synthetic terrain patch of ``size_m`` x ``size_m`` true metres.
+
+    ``origin`` is the map (easting, northing) of the top-left corner; by
+    default a seed-dependent spot in the Jezero area.
+    """
+    if kind not in KINDS:
+        raise ValueError(f"unknown terrain kind {kind!r}; choose one of {', '.join(KINDS)}")
+    if not (size_m > 0 and res_m > 0 and size_m / res_m >= 16):
+        raise ValueError("size_m and res_m must be positive with at least 16 cells per side")
+    rng = np.random.default_rng([KINDS.index(kind), int(seed)])
+    n = int(round(size_m / res_m))
+    shape = (n, n)
+    if origin is None:
+        origin = (JEZERO_EASTING_M + float(rng.integers(-5000, 5000)),
+                  JEZERO_NORTHING_M + float(rng.integers(-5000, 5000)))
+    relief = fractal_noise(rng, shape, res_m, beta=3.0, min_wavelength_m=2.0)
+    texture = fractal_noise(rng, shape, res_m, beta=1.5, max_wavelength_m=4.0)
+    albedo_lf = fractal_noise(rng, shape, res_m, beta=2.0, min_wavelength_m=1.0)
+    track_path = None
+    dem_orb = alb_orb = None
+    if kind in ("rocky", "tracks"):
+        dem = 1.2 * relief + 0.02 * texture
+        albedo = 0.24 + 0.035 * albedo_lf + 0.01 * texture
+        patches = fractal_noise(rng, shape, res_m, beta=3.0, min_wavelength_m=1.0) > 0.8
+        albedo += 0.05 * patches
+        dens = 0.20 if kind == "rocky" else 0.08
+        _add_rocks(rng, dem, albedo, res_m, dens, 0.25, 2.0)
+    elif kind == "plains":
+        dem = 0.25 * relief + 0.01 * texture
+        albedo = 0.25 + 0.006 * albedo_lf + 0.004 * texture
+        _add_rocks(rng, dem, albedo, res_m, 0.003, 0.2, 0.5)
+    else:  # dunes
+        wavelength = rng.uniform(5.0, 9.0)
+        direction = rng.uniform(0, math.pi)
+        yy, xx = np.mgrid[0:n, 0:n] * res_m
+        warp = 0.4 * fractal_noise(rng, shape, res_m, beta=3.0, min_wavelength_m=10.0)
+        phase = (xx * math.cos(direction) + yy * math.sin(direction)) / wavelength + warp
+        frac = phase - np.floor(phase)
+        # asymmetric ridge: long gentle stoss slope, short steep lee slope
+        profile = np.where(frac < 0.75, frac / 0.75, (1.0 - frac) / 0.25)
+        profile = profile * profile * (3 - 2 * profile)
+        amp = rng.uniform(0.5, 0.9)
+        dem = amp * profile + 0.4 * relief + 0.005 * texture
+        albedo = 0.26 + 0.01 * profile + 0.003 * albedo_lf + 0.002 * texture
+        _add_rocks(rng, dem, albedo, res_m, 0.001, 0.2, 0.4)
+    dem = dem.astype(np.float32)
+    albedo = np.clip(albedo, 0.05, 0.6).astype(np.float32)
+    if kind == "tracks":
+        dem_orb, alb_orb = dem.copy(), albedo.copy()
+        track_path, depth = _tracks(rng, shape, res_m)
+        dem = (dem - 0.03 * depth).astype(np.float32)
+        albedo = (albedo * (1.0 - 0.18 * depth)).astype(np.float32)
+    return World(kind=kind, seed=int(seed), dem=dem, albedo=albedo, res_m=float(res_m),
+                 origin=(float(origin[0]), float(origin[1])), latitude_deg=float(latitude_deg),
+                 dem_orbital=dem_orb, albedo_orbital=alb_orb, track_path=track_path)
