@@ -183,7 +183,11 @@ class ComponentBase:
         if not ok and port.queue_full == "hook":
             hook = getattr(self, f"{port.name}_overflowHook", None)
             if hook is not None:
-                hook(*message[2:])
+                # F Prime's hook takes the port's own arguments: (portNum, *args).
+                if message[0] == "port":
+                    hook(message[2], *message[3])
+                else:
+                    hook(*message[2:])
         elif not ok:
             log.warning("%s: queue full, dropped a message for %s", self.name, port.name)
 
