@@ -1,0 +1,171 @@
+"""NavCam panorama -> Orthomosaic: radiometry, rectification + SGBM, reprojection, gridding."""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from .disparity import Rectifier, SGBMOptions, compute_disparity, sky_mask
+from .gridding import mean_grid
+from .panorama import Panorama
+from .radiometry import RadiometricModel, identity_flat_field, normalise_exposures
+from .reproject import rectified_points, site_transform, to_site
+
+# Rover-frame box (x forward, y left) inside which reconstructed points are the rover itself or hidden
+# under it; generous around Mars 2020's ~3 m x 2.7 m footprint with the RTG at the back.
+ROVER_EXCLUSION_BOX = ((-2.1, 1.5), (-1.55, 1.55))
+
+
+@dataclass(frozen=True)
+class PipelineOptions:
+    sgbm: SGBMOptions = field(default_factory=SGBMOptions)
+    res_m: float = 0.25
+    dem_res_m: float = 1.0
+    min_range_m: float = 1.5         # horizontal distance from the rover centre
+    max_range_m: float = 20.0
+    grid_radius_m: float = 20.0      # half the side of the orthomosaic
+    sky_elevation_deg: float = 12.0  # rays above this (site frame) are sky or far hills: never gridded
+    max_abs_height_m: float = 10.0   # points this far above/below the rover are mismatches
+    rectify_alpha: float = 0.0
+    exclude_rover: bool = True
+    dem_min_points: int = 3
+
+    def to_json(self) -> dict:
+        d = dict(self.__dict__)
+        d["sgbm"] = self.sgbm.to_json()
+        return d
+
+    @classmethod
+    def from_json(cls, d: dict) -> "PipelineOptions":
+        d = dict(d)
+        sg = SGBMOptions(**d.pop("sgbm", {}))
+        return cls(sgbm=sg, **d)
+
+
+@dataclass
+class PointCloud:
+    """Site-frame points of one panorama with their corrected intensity and source wedge."""
+
+    xyz: np.ndarray
+    value: np.ndarray
+    wedge: np.ndarray
+
+    @property
+    def range_m(self) -> np.ndarray:
+        return np.hypot(self.xyz[:, 0], self.xyz[:, 1])
+
+
+_RECTIFIERS: dict = {}
+
+
+def _rectifier(panorama: Panorama, alpha: float) -> Rectifier:
+    key = (id(panorama.rig), alpha, repr(panorama.rig.to_json()))
+    r = _RECTIFIERS.get(key)
+    if r is None:
+        if len(_RECTIFIERS) > 4:
+            _RECTIFIERS.clear()
+        r = _RECTIFIERS[key] = Rectifier(panorama.rig, alpha)
+    return r
+
+
+def point_cloud_from_panorama(panorama: Panorama, options: PipelineOptions | None = None, *,
+                              radiometry: RadiometricModel | None = None,
+                              timings: dict | None = None) -> PointCloud:
+    """All stages but gridding; ``timings`` (if given) accumulates seconds per stage."""
+    opts = options or PipelineOptions()
+    tm = timings if timings is not None else {}
+    for k in ("radiometry", "rectify", "sgbm", "reproject"):
+        tm.setdefault(k, 0.0)
+    rig = panorama.rig
+    rad_model = radiometry or panorama.radiometry
+    t0 = time.perf_counter()
+    if rad_model is None:
+        flat_l = identity_flat_field(rig.left.width, rig.left.height)
+        flat_r = identity_flat_field(rig.right.width, rig.right.height)
+    else:
+        flat_l, flat_r = rad_model.left, rad_model.right
+        for f, cam, side in ((flat_l, rig.left, "left"), (flat_r, rig.right, "right")):
+            if (f.width, f.height) != (cam.width, cam.height):
+                raise ValueError(f"radiometric model of the {side} camera is {f.width}x{f.height}, "
+                                 f"camera is {cam.width}x{cam.height}")
+    g_l, g_r = flat_l.gain(), flat_r.gain()
+    radiance = []
+    for w in panorama.wedges:
+        radiance.append(flat_l.correct(w.left, w.exposure_left_s, g_l))
+        radiance.append(flat_r.correct(w.right, w.exposure_right_s, g_r))
+    images8, _ = normalise_exposures(radiance)
+    tm["radiometry"] += time.perf_counter() - t0
+
+    rect = _rectifier(panorama, opts.rectify_alpha)
+    valid_rect = rect.valid_left()
+    r_site_rover = panorama.attitude.site_from_rover()
+    xyz_all, val_all, wedge_all = [], [], []
+    for i, w in enumerate(panorama.wedges):
+        t0 = time.perf_counter()
+        rl, rr = rect.rectify(images8[2 * i], images8[2 * i + 1])
+        rad_rect = cv2.remap(radiance[2 * i], *rect.maps_left, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
+        tm["rectify"] += time.perf_counter() - t0
+
+        t0 = time.perf_counter()
+        disp = compute_disparity(rl, rr, rect, opts.sgbm)
+        tm["sgbm"] += time.perf_counter() - t0
+
+        t0 = time.perf_counter()
+        (r_l, c_l), _ = rig.camera_poses_in_rover(w.pan_deg, w.tilt_deg)
+        R, t = site_transform(rect, r_l, c_l, r_site_rover)
+        disp[~valid_rect | sky_mask(rect, R, opts.sky_elevation_deg)] = np.nan
+        pts, pix = rectified_points(disp, rect.Q)
+        xyz = to_site(pts, R, t)
+        keep = _keep(xyz, r_site_rover, opts)
+        xyz_all.append(xyz[keep])
+        val_all.append(rad_rect[pix[keep, 0], pix[keep, 1]])
+        wedge_all.append(np.full(int(keep.sum()), i, np.int16))
+        tm["reproject"] += time.perf_counter() - t0
+    return PointCloud(np.concatenate(xyz_all) if xyz_all else np.zeros((0, 3)),
+                      np.concatenate(val_all) if val_all else np.zeros(0, np.float32),
+                      np.concatenate(wedge_all) if wedge_all else np.zeros(0, np.int16))
+
+
+def _keep(xyz: np.ndarray, r_site_rover: np.ndarray, opts: PipelineOptions) -> np.ndarray:
+    r = np.hypot(xyz[:, 0], xyz[:, 1])
+    keep = (r >= opts.min_range_m) & (r <= opts.max_range_m) & (np.abs(xyz[:, 2]) <= opts.max_abs_height_m)
+    if opts.exclude_rover:
+        rov = xyz @ r_site_rover  # site -> rover frame (rows times R = R^T applied)
+        (x0, x1), (y0, y1) = ROVER_EXCLUSION_BOX
+        keep &= ~((rov[:, 0] > x0) & (rov[:, 0] < x1) & (rov[:, 1] > y0) & (rov[:, 1] < y1))
+    return keep
+
+
+def grids_from_points(cloud: PointCloud, options: PipelineOptions | None = None
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """(appearance, dem) grids, NaN where there are no points; no hole filling."""
+    opts = options or PipelineOptions()
+    e, n, z = cloud.xyz[:, 0], cloud.xyz[:, 1], cloud.xyz[:, 2]
+    # Depth error grows as range^2; weighting by 1/range^2 lets a near view of a cell dominate a far one.
+    w = 1.0 / np.maximum(cloud.range_m, 0.5) ** 2
+    app, _ = mean_grid(e, n, cloud.value, radius_m=opts.grid_radius_m, res_m=opts.res_m, weights=w)
+    dem, _ = mean_grid(e, n, z, radius_m=opts.grid_radius_m, res_m=opts.dem_res_m, weights=w,
+                       min_count=opts.dem_min_points)
+    return app, dem
+
+
+def orthomosaic_from_panorama(panorama: Panorama, options: PipelineOptions | None = None, *,
+                              radiometry: RadiometricModel | None = None, timings: dict | None = None,
+                              latitude_deg: float | None = None, sun: tuple[float, float] | None = None):
+    """The rover orthomosaic of a NavCam panorama (``Localizer.Orthomosaic``, NaN where no data).
+
+    ``radiometry`` overrides the panorama's own flat-field model; ``timings`` accumulates seconds per stage
+    (radiometry, rectify, sgbm, reproject, grid); ``latitude_deg`` and ``sun`` are passed to the
+    Orthomosaic for the matcher's easting scale and relighting.
+    """
+    from .. import Orthomosaic  # the core package; imported here so the stereo stages work on arrays alone
+
+    opts = options or PipelineOptions()
+    tm = timings if timings is not None else {}
+    cloud = point_cloud_from_panorama(panorama, opts, radiometry=radiometry, timings=tm)
+    t0 = time.perf_counter()
+    app, dem = grids_from_points(cloud, opts)
+    tm["grid"] = tm.get("grid", 0.0) + time.perf_counter() - t0
+    return Orthomosaic(app, dem, res_m=opts.res_m, dem_res_m=opts.dem_res_m, latitude_deg=latitude_deg, sun=sun)
