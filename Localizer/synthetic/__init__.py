@@ -10,3 +10,8 @@ from .terrain import KINDS, World, fractal_noise, make_world
 from .orbital import render_orbital
 
 __all__ = ["KINDS", "World", "make_world", "fractal_noise", "render_orbital"]
+
+from .rover import RoverView, render_rover  # noqa: E402
+from .cases import Case, make_case  # noqa: E402
+
+__all__ += ["RoverView", "render_rover", "Case", "make_case"]
