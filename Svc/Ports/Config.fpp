@@ -9,3 +9,25 @@ constant ActiveRateGroupOutputPorts = 10
 
 @ Number of rate groups a rate group driver drives
 constant RateGroupDriverRateGroupPorts = 3
+
+@ Number of packet sources of the framer
+constant FramerComPorts = 5
+
+@ Number of event ids the event manager can filter out individually
+constant EventManagerIdFilterSize = 25
+
+@ Largest telemetry packet the telemetry channelizer sends (bytes, descriptor included);
+@ under the smallest downlink frame payload so a packet never needs splitting by the framer
+constant TlmChanMaxPacketSize = 1000
+
+@ Number of channels the telemetry channelizer stores
+constant TlmChanMaxChannels = 500
+
+@ Number of parameters the parameter database stores
+constant PrmDbNumEntries = 100
+
+@ Largest serialized parameter value the parameter database accepts (bytes)
+constant PrmDbMaxValueSize = 256
+
+@ Largest file name of a parameter database command (bytes)
+constant PrmDbFileNameSize = 200

@@ -1,0 +1,153 @@
+"""Builds a running deployment from an FPP `deployment topology`.
+
+Instances, base ids, queue sizes and connections all come from the model. Each
+component's implementation is found by convention: component `Svc.CmdDispatcher`
+defined in `Svc/CmdDispatcher/CmdDispatcher.fpp` is class `CmdDispatcher` of
+module `Svc.CmdDispatcher.CmdDispatcher`. Per-deployment configuration (file
+paths, rate dividers, link addresses) lives in `Deployment/<Name>/Top/<Name>Topology.py`
+as `configure(deployment)`, the counterpart of F Prime's `configureTopology()`.
+"""
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import fpp
+
+from Fw.component import ComponentBase
+from Fw.model import PROJECT_ROOT, FppModelError, project_model, source_file
+from Fw.runtime import Runtime
+
+
+class TopologyError(Exception):
+    pass
+
+
+def implementation_class(model: fpp.Model, component_symbol) -> type:
+    """The Python class implementing a component, found by the folder convention."""
+    comp = model.analysis.component_map[component_symbol]
+    path = source_file(comp.node)
+    try:
+        rel = path.with_suffix("").relative_to(PROJECT_ROOT)
+    except ValueError:
+        raise TopologyError(f"{path}: component {component_symbol.qualified_name} is outside the project")
+    module_name = ".".join(rel.parts)
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as error:
+        raise TopologyError(f"component {component_symbol.qualified_name}: no implementation "
+                            f"module {module_name} ({error})") from None
+    cls = getattr(module, comp.node.name, None)
+    if cls is None:
+        raise TopologyError(f"module {module_name} has no class {comp.node.name}")
+    return cls
+
+
+def topology_symbol(model: fpp.Model, name: str):
+    sym = model.lookup(f"{name}.{name}", kind=fpp.Symbol.Topology) or \
+        model.lookup(name, kind=fpp.Symbol.Topology)
+    if sym is None:
+        raise TopologyError(f"no topology {name} in the FPP model")
+    return sym
+
+
+@dataclass
+class ConnectionRecord:
+    source: str
+    source_port: str
+    source_num: int
+    target: str
+    target_port: str
+    target_num: int
+
+
+class Deployment:
+    """A deployment's component instances, wired as its FPP topology says."""
+
+    def __init__(self, name: str, runtime: Runtime, *, settings=None, storage: Path | None = None,
+                 options: dict[str, Any] | None = None):
+        self.name = name
+        self.runtime = runtime
+        self.settings = settings
+        self.storage = Path(storage) if storage else None
+        self.options = dict(options or {})
+        self.instances: dict[str, ComponentBase] = {}
+        self.connections: list[ConnectionRecord] = []
+        self.started = False
+        self._build()
+
+    def __getitem__(self, name: str) -> ComponentBase:
+        return self.instances[name]
+
+    def _build(self) -> None:
+        model = project_model()
+        analysis = model.analysis
+        topology = analysis.topology_map[topology_symbol(model, self.name)]
+        for inst in topology.instance_map:
+            if not isinstance(inst, fpp.InterfaceInstance.Component):
+                continue
+            cls = implementation_class(model, inst.component_symbol)
+            self.instances[inst.unqualified_name] = cls(
+                inst.unqualified_name, inst.base_id, inst.queue_size)
+        for conns in topology.connection_map.values():
+            for c in conns:
+                src = c.from_.port
+                dst = c.to.port
+                record = ConnectionRecord(
+                    src.interface_instance.unqualified_name, src.port_instance.unqualified_name,
+                    topology.get_port_number(src.port_instance, c) or 0,
+                    dst.interface_instance.unqualified_name, dst.port_instance.unqualified_name,
+                    topology.get_port_number(dst.port_instance, c) or 0)
+                source = self.instances[record.source]
+                target = self.instances[record.target]
+                source.set_output(record.source_port, record.source_num,
+                                  target.input_entry(record.target_port, record.target_num))
+                self.connections.append(record)
+
+    def configure(self) -> None:
+        """Runs the deployment's own configure(deployment) hook, if it has one."""
+        module_name = f"Deployment.{self.name}.Top.{self.name}Topology"
+        try:
+            module = importlib.import_module(module_name)
+        except ModuleNotFoundError as error:
+            if error.name != module_name:
+                raise
+            return
+        module.configure(self)
+
+    def start(self) -> None:
+        """configureTopology, regCommands, loadParameters, startTasks — in F Prime's order."""
+        if self.started:
+            return
+        for component in self.instances.values():
+            component.runtime = self.runtime
+        self.configure()
+        for component in self.instances.values():
+            if component.SPEC.special_port("cmd_reg") is not None and \
+                    component._is_connected(component.SPEC.special_port("cmd_reg").name, 0):
+                component.regCommands()
+        for component in self.instances.values():
+            hook = getattr(component, "preamble", None)
+            if hook is not None:
+                hook()
+        for component in self.instances.values():
+            port = component.SPEC.special_port("prm_get")
+            if port is not None and component._is_connected(port.name, 0):
+                component.loadParameters()
+        for component in self.instances.values():
+            component.start(self.runtime)
+        self.started = True
+
+    def stop(self) -> None:
+        for component in self.instances.values():
+            hook = getattr(component, "shutdown", None)
+            if hook is not None:
+                hook()
+
+    def command(self, mnemonic: str, *args, cmd_seq: int = 0) -> None:
+        """Sends a command straight to its component (for in-process tests and dry runs)."""
+        instance, _, command = mnemonic.rpartition(".")
+        component = self.instances[instance.rsplit(".", 1)[-1]]
+        component.send_command(component.opcode(command), cmd_seq, *args)

@@ -1,0 +1,1 @@
+"""Ground tooling: build, GDS launch, dictionary checks, sequence dry runs, map preparation."""
