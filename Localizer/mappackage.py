@@ -120,7 +120,8 @@ def encode_members(orbital: OrbitalMap, codec: str | None = None, effort: int | 
         if app.dtype.kind == "i":  # signed: store as unsigned of the same width
             shift = -int(np.iinfo(app.dtype).min)
         udt = np.uint8 if app.dtype.itemsize == 1 else np.uint16
-        stored = np.where(av, app.astype(np.int64) + shift, 0).astype(udt)
+        stored = np.where(av, app.astype(np.int64), 0).astype(np.int64) + shift  # masked -> 0
+        stored = stored.astype(udt)
         name = f"appearance.{codec}"
         data = encode_image(stored, codec, effort)
         images["appearance"] = {"file": name, "codec": codec, "dtype": app.dtype.name,

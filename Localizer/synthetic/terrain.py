@@ -130,21 +130,22 @@ def _tracks(rng: np.random.Generator, shape: tuple[int, int], res_m: float
     return path, depth
 
 
-def make_world(kind: str, seed: int, *, size_m: float = 128.0, res_m: float = 0.125,
+def make_world(kind: str, seed: int, *, size_m: float | tuple[float, float] = 128.0, res_m: float = 0.125,
                origin: tuple[float, float] | None = None,
                latitude_deg: float = JEZERO_LATITUDE_DEG) -> World:
-    """A deterministic synthetic terrain patch of ``size_m`` x ``size_m`` true metres.
+    """A deterministic synthetic terrain patch of ``size_m`` true metres
+    (a square side, or (height, width)).
 
     ``origin`` is the map (easting, northing) of the top-left corner; by
     default a seed-dependent spot in the Jezero area.
     """
     if kind not in KINDS:
         raise ValueError(f"unknown terrain kind {kind!r}; choose one of {', '.join(KINDS)}")
-    if not (size_m > 0 and res_m > 0 and size_m / res_m >= 16):
+    sh, sw = (size_m, size_m) if np.isscalar(size_m) else size_m  # type: ignore[misc]
+    if not (res_m > 0 and sh / res_m >= 16 and sw / res_m >= 16):
         raise ValueError("size_m and res_m must be positive with at least 16 cells per side")
     rng = np.random.default_rng([KINDS.index(kind), int(seed)])
-    n = int(round(size_m / res_m))
-    shape = (n, n)
+    shape = (int(round(sh / res_m)), int(round(sw / res_m)))
     if origin is None:
         origin = (JEZERO_EASTING_M + float(rng.integers(-5000, 5000)),
                   JEZERO_NORTHING_M + float(rng.integers(-5000, 5000)))
@@ -167,7 +168,7 @@ def make_world(kind: str, seed: int, *, size_m: float = 128.0, res_m: float = 0.
     else:  # dunes
         wavelength = rng.uniform(5.0, 9.0)
         direction = rng.uniform(0, math.pi)
-        yy, xx = np.mgrid[0:n, 0:n] * res_m
+        yy, xx = np.mgrid[0:shape[0], 0:shape[1]] * res_m
         warp = 0.4 * fractal_noise(rng, shape, res_m, beta=3.0, min_wavelength_m=10.0)
         phase = (xx * math.cos(direction) + yy * math.sin(direction)) / wavelength + warp
         frac = phase - np.floor(phase)
