@@ -1,8 +1,8 @@
 """Byte-level framing codecs for the ground link to the F Prime GDS.
 
 `fprime_framing`: the GDS legacy `fprime` framing. `ccsds_framing`: the GDS default
-`space-packet-space-data-link` (TC frames up, fixed-size TM frames down). Pure Python: no dependency on
-the component framework.
+`space-packet-space-data-link` (TC frames up, fixed-size TM frames down). Pure Python: no
+dependency on the component framework.
 """
 
 from .ccsds_framing import (
@@ -18,6 +18,17 @@ from .fprime_framing import FprimeDeframer, FprimeFramer, frame
 from .problems import DeframerStats, Problem, ProblemReason
 
 __all__ = [
-    "DEFAULT_SCID", "DEFAULT_TM_FRAME_SIZE", "DEFAULT_VCID", "DeframerStats", "FprimeDeframer",
-    "FprimeFramer", "Problem", "ProblemReason", "TcDeframer", "TcFramer", "TmDeframer", "TmFramer", "frame",
+    "DEFAULT_SCID",
+    "DEFAULT_TM_FRAME_SIZE",
+    "DEFAULT_VCID",
+    "DeframerStats",
+    "FprimeDeframer",
+    "FprimeFramer",
+    "Problem",
+    "ProblemReason",
+    "TcDeframer",
+    "TcFramer",
+    "TmDeframer",
+    "TmFramer",
+    "frame",
 ]

@@ -4,8 +4,8 @@ import zlib
 
 import crcmod.predefined
 
-# CCSDS TC/TM frame error control: CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, no reflection, no xor-out),
-# the same parameters the GDS builds with crcmod.
+# CCSDS TC/TM frame error control: CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, no reflection, no
+# xor-out), the same parameters the GDS builds with crcmod.
 crc16_ccitt_false = crcmod.predefined.mkCrcFun("crc-ccitt-false")
 
 

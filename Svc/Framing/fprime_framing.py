@@ -2,7 +2,8 @@
 
 Wire format, all big-endian::
 
-    | start word U32 0xDEADBEEF | length U32 | packet (length bytes) | zlib CRC-32 U32 of everything before |
+    | start word U32 0xDEADBEEF | length U32 | packet (length bytes) |
+    | zlib CRC-32 U32 of the start word, length and packet |
 
 The GDS drops frames whose length is 4096 or more, so that is the limit on both sides.
 """
@@ -28,7 +29,9 @@ GDS_MAX_PACKET_SIZE = 4095
 def frame(packet: bytes, max_packet_size: int = GDS_MAX_PACKET_SIZE) -> bytes:
     """Frame one F Prime packet; raises ValueError if the GDS would refuse its length."""
     if len(packet) > max_packet_size:
-        raise ValueError(f"packet of {len(packet)} bytes exceeds the {max_packet_size}-byte frame limit")
+        raise ValueError(
+            f"packet of {len(packet)} bytes exceeds the {max_packet_size}-byte frame limit"
+        )
     body = _HEADER.pack(START_WORD, len(packet)) + bytes(packet)
     return body + struct.pack(">I", crc32(body))
 
@@ -47,12 +50,16 @@ class FprimeFramer:
 class FprimeDeframer(StreamDeframer):
     """Streaming deframer for the `fprime` framing.
 
-    Skips keepalives and garbage, reports bad checksums and impossible lengths, and resynchronises on the
-    next start word. Memory is bounded by one maximum-size frame.
+    Skips keepalives and garbage, reports bad checksums and impossible lengths, and resynchronises
+    on the next start word. Memory is bounded by one maximum-size frame.
     """
 
     _PATTERN = re.compile(
-        b"(?P<keepalive>" + re.escape(GDS_KEEPALIVE) + b")|(?P<frame>" + re.escape(_START_BYTES) + b")"
+        b"(?P<keepalive>"
+        + re.escape(GDS_KEEPALIVE)
+        + b")|(?P<frame>"
+        + re.escape(_START_BYTES)
+        + b")"
     )
 
     def __init__(
@@ -76,11 +83,14 @@ class FprimeDeframer(StreamDeframer):
         if len(buf) - pos < HEADER_SIZE:
             return NEED_MORE
         _, length = _HEADER.unpack_from(buf, pos)
-        # Skipping the start word alone is safe: 0xDEADBEEF cannot overlap itself, so no other frame can
-        # begin inside it, while the length field might hold the start of one.
+        # Skipping the start word alone is safe: 0xDEADBEEF cannot overlap itself, so no other
+        # frame can begin inside it, while the length field might hold the start of one.
         if length > self.max_packet_size:
-            return Reject(len(_START_BYTES), ProblemReason.BAD_LENGTH,
-                          f"length {length} exceeds {self.max_packet_size}")
+            return Reject(
+                len(_START_BYTES),
+                ProblemReason.BAD_LENGTH,
+                f"length {length} exceeds {self.max_packet_size}",
+            )
         total = HEADER_SIZE + length + TRAILER_SIZE
         if len(buf) - pos < total:
             return NEED_MORE
@@ -88,6 +98,9 @@ class FprimeDeframer(StreamDeframer):
         (sent_crc,) = struct.unpack_from(">I", buf, end)
         computed = crc32(buf[pos:end])
         if sent_crc != computed:
-            return Reject(len(_START_BYTES), ProblemReason.CRC_ERROR,
-                          f"CRC-32 {sent_crc:#010x} != computed {computed:#010x} (length {length})")
-        return Accept(total, [bytes(buf[pos + HEADER_SIZE:end])])
+            return Reject(
+                len(_START_BYTES),
+                ProblemReason.CRC_ERROR,
+                f"CRC-32 {sent_crc:#010x} != computed {computed:#010x} (length {length})",
+            )
+        return Accept(total, [bytes(buf[pos + HEADER_SIZE : end])])

@@ -1,15 +1,15 @@
 """Counters and problem reports shared by every deframer in this package.
 
-A deframer never raises on bad input: it counts the problem, remembers it in a bounded history and hands
-it to an optional callback, so the component wrapping it can turn each problem into an event.
+A deframer never raises on bad input: it counts the problem, remembers it in a bounded history and
+hands it to an optional callback, so the component wrapping it can turn each problem into an event.
 """
 
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 from enum import StrEnum
-from typing import Callable
 
 
 class ProblemReason(StrEnum):
@@ -21,7 +21,9 @@ class ProblemReason(StrEnum):
     WRONG_SCID = "wrong_scid"  # intact frame for another spacecraft
     WRONG_VCID = "wrong_vcid"  # intact frame for another virtual channel
     BAD_PACKET = "bad_packet"  # intact frame whose data field is not a valid space packet sequence
-    APID_MISMATCH = "apid_mismatch"  # space packet APID differs from the F Prime descriptor it carries
+    APID_MISMATCH = (
+        "apid_mismatch"  # space packet APID differs from the F Prime descriptor it carries
+    )
     SEQUENCE_GAP = "sequence_gap"  # packet delivered, but packets of its APID were lost before it
     FRAME_LOSS = "frame_loss"  # TM virtual channel frame count jumped
     TRUNCATED = "truncated"  # partial frame thrown away by reset()
@@ -39,7 +41,7 @@ class Problem:
 
 @dataclass
 class DeframerStats:
-    """Running counters; every deframer uses the same set so telemetry looks alike across framings."""
+    """Running counters, the same set for every deframer so telemetry looks alike."""
 
     bytes_received: int = 0
     frames: int = 0  # frames accepted (checksum good, addressed to us)
@@ -93,7 +95,7 @@ class ProblemReporter:
         return list(self._recent)
 
     def drain_problems(self) -> list[Problem]:
-        """Return and forget the recent problems (for a component polling instead of using the callback)."""
+        """Return and forget the recent problems (for a component that polls, not calls back)."""
         drained = list(self._recent)
         self._recent.clear()
         return drained

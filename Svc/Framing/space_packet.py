@@ -1,7 +1,7 @@
 """CCSDS Space Packets (133.0-B) as the GDS uses them to carry F Prime packets.
 
-The GDS puts the *whole* F Prime packet, U16 descriptor included, in the packet data field and copies the
-descriptor into the APID. Headers are packed and parsed with the `spacepackets` library.
+The GDS puts the *whole* F Prime packet, U16 descriptor included, in the packet data field and
+copies the descriptor into the APID. Headers are packed and parsed with the `spacepackets` library.
 """
 
 from __future__ import annotations
@@ -19,8 +19,18 @@ SEQUENCE_MODULUS = 1 << 14
 DESCRIPTOR = struct.Struct(">H")
 
 __all__ = [
-    "HEADER_SIZE", "MIN_PACKET_SIZE", "MAX_DATA_SIZE", "IDLE_APID", "PacketType", "SequenceFlags",
-    "SpacePacketHeader", "SequenceCounter", "build_packet", "descriptor_apid", "idle_packet", "packet_length",
+    "HEADER_SIZE",
+    "MIN_PACKET_SIZE",
+    "MAX_DATA_SIZE",
+    "IDLE_APID",
+    "PacketType",
+    "SequenceFlags",
+    "SpacePacketHeader",
+    "SequenceCounter",
+    "build_packet",
+    "descriptor_apid",
+    "idle_packet",
+    "packet_length",
 ]
 
 
@@ -30,7 +40,9 @@ def descriptor_apid(packet: bytes) -> int:
         raise ValueError(f"F Prime packet of {len(packet)} bytes has no descriptor")
     (descriptor,) = DESCRIPTOR.unpack_from(packet)
     if descriptor >= IDLE_APID:
-        raise ValueError(f"descriptor {descriptor:#x} does not fit an APID below the idle APID {IDLE_APID:#x}")
+        raise ValueError(
+            f"descriptor {descriptor:#x} does not fit an APID below the idle APID {IDLE_APID:#x}"
+        )
     return descriptor
 
 
@@ -50,8 +62,12 @@ class SequenceCounter:
 def build_packet(packet_type: PacketType, apid: int, seq_count: int, data: bytes) -> bytes:
     """One unsegmented Space Packet without secondary header."""
     if not 1 <= len(data) <= MAX_DATA_SIZE:
-        raise ValueError(f"space packet data field must be 1..{MAX_DATA_SIZE} bytes, got {len(data)}")
-    header = SpacePacketHeader(packet_type=packet_type, apid=apid, seq_count=seq_count, data_len=len(data) - 1)
+        raise ValueError(
+            f"space packet data field must be 1..{MAX_DATA_SIZE} bytes, got {len(data)}"
+        )
+    header = SpacePacketHeader(
+        packet_type=packet_type, apid=apid, seq_count=seq_count, data_len=len(data) - 1
+    )
     return bytes(header.pack()) + bytes(data)
 
 

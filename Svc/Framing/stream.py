@@ -1,9 +1,9 @@
 """Resynchronising byte-stream deframer skeleton shared by the `fprime` and CCSDS deframers.
 
-The GDS talks over TCP, so frames arrive split and merged arbitrarily, mixed with unframed keepalive bytes.
-Subclasses supply a regular expression locating candidate frame starts and a function judging the bytes at
-a candidate; this class does the scanning, the keepalive skipping, the garbage accounting and keeps the
-carried-over buffer below one maximum-size frame.
+The GDS talks over TCP, so frames arrive split and merged arbitrarily, mixed with unframed
+keepalive bytes. Subclasses supply a regular expression locating candidate frame starts and a
+function judging the bytes at a candidate; this class does the scanning, the keepalive skipping,
+the garbage accounting and keeps the carried-over buffer below one maximum-size frame.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ class NeedMore:
 
 @dataclass(frozen=True)
 class Accept:
-    """A good frame of `length` bytes; `packets` are handed upward (possibly none, e.g. idle only)."""
+    """A good frame of `length` bytes; `packets` go upward (maybe none, e.g. idle only)."""
 
     length: int
     packets: list[bytes] = field(default_factory=list)
@@ -55,8 +55,9 @@ class StreamDeframer(ProblemReporter, ABC):
     """Base of the streaming deframers: `feed(bytes) -> list[packet]`.
 
     Subclass contract: `_candidates` matches a frame start (group `frame`) or the keepalive
-    (group `keepalive`); `_examine` never asks for more than `max_frame_size` bytes; `_sync_tokens` lists
-    the multi-byte literals whose prefix at the end of a buffer must be kept for the next feed.
+    (group `keepalive`); `_examine` never asks for more than `max_frame_size` bytes; `_sync_tokens`
+    lists the multi-byte literals whose prefix at the end of a buffer must be kept for the next
+    feed.
     """
 
     def __init__(
@@ -70,7 +71,8 @@ class StreamDeframer(ProblemReporter, ABC):
         self._buffer = bytearray()
         self._garbage_run = 0
 
-    # -- subclass hooks -------------------------------------------------------------------------------
+    # -- subclass hooks
+    # -------------------------------------------------------------------------------
     @property
     @abstractmethod
     def _candidates(self) -> re.Pattern[bytes]:
@@ -85,14 +87,15 @@ class StreamDeframer(ProblemReporter, ABC):
     def _examine(self, buf: bytearray, pos: int) -> Verdict:
         """Judge the bytes at buf[pos:], where `_candidates` matched a frame start."""
 
-    # -- public API ------------------------------------------------------------------------------------
+    # -- public API
+    # ------------------------------------------------------------------------------------
     @property
     def buffered(self) -> int:
         """Bytes held for the next feed (a partial frame or a partial sync token)."""
         return len(self._buffer)
 
     def feed(self, data: bytes) -> list[bytes]:
-        """Consume stream bytes; return the packets of every whole good frame they complete, in order."""
+        """Consume stream bytes; return the packets of the good frames they complete, in order."""
         self.stats.bytes_received += len(data)
         buf = self._buffer
         buf += data
@@ -100,7 +103,9 @@ class StreamDeframer(ProblemReporter, ABC):
         pos = self._scan(buf, packets)
         del buf[:pos]
         # The guarantee that makes memory bounded: only one frame candidate survives a feed.
-        assert len(buf) <= max(self.max_frame_size, len(GDS_KEEPALIVE)), "deframer buffer overgrown"
+        assert len(buf) <= max(self.max_frame_size, len(GDS_KEEPALIVE)), (
+            "deframer buffer overgrown"
+        )
         return packets
 
     def reset(self) -> None:
@@ -109,14 +114,17 @@ class StreamDeframer(ProblemReporter, ABC):
         self._end_garbage_run()
         if pending:
             self.stats.bytes_discarded += pending
-            self._report(ProblemReason.TRUNCATED, f"dropped {pending} bytes of an unfinished frame", pending)
+            self._report(
+                ProblemReason.TRUNCATED, f"dropped {pending} bytes of an unfinished frame", pending
+            )
         self._buffer.clear()
         self._on_reset()
 
     def _on_reset(self) -> None:
         """Subclasses forget cross-frame state here."""
 
-    # -- scanning --------------------------------------------------------------------------------------
+    # -- scanning
+    # --------------------------------------------------------------------------------------
     def _scan(self, buf: bytearray, packets: list[bytes]) -> int:
         pos = 0
         end = len(buf)
@@ -127,8 +135,9 @@ class StreamDeframer(ProblemReporter, ABC):
                 self._garbage(end - keep - pos)
                 return end - keep
             if match.lastgroup == "frame":
-                # A candidate inside an unfinished sync token at the buffer end (the keepalive's space is
-                # 0x20, a TC frame start) must wait until the token completes or proves to be garbage.
+                # A candidate inside an unfinished sync token at the buffer end (the keepalive's
+                # space is 0x20, a TC frame start) must wait until the token completes or proves to
+                # be garbage.
                 tail_start = end - self._partial_token_tail(buf, pos)
                 if tail_start < match.start():
                     self._garbage(tail_start - pos)
@@ -170,7 +179,8 @@ class StreamDeframer(ProblemReporter, ABC):
         return longest
 
     def _garbage(self, count: int) -> None:
-        # Counted at once; reported as one problem per contiguous run so noise does not flood events.
+        # Counted at once; reported as one problem per contiguous run so noise does not flood
+        # events.
         if count > 0:
             self.stats.bytes_discarded += count
             self._garbage_run += count

@@ -1,4 +1,4 @@
-"""Thin helpers around the GDS's own framing classes, the reference the codecs are tested against."""
+"""Thin helpers around the GDS's own framing classes, the reference for these tests."""
 
 from __future__ import annotations
 
@@ -13,13 +13,15 @@ def gds_fprime() -> FpFramerDeframer:
     return FpFramerDeframer()
 
 
-def gds_ccsds(scid: int | None = None, vcid: int = 1, frame_size: int | None = None) -> FramerDeframer:
-    """The GDS `space-packet-space-data-link` plugin with its command-line defaults (no dictionary)."""
+def gds_ccsds(
+    scid: int | None = None, vcid: int = 1, frame_size: int | None = None
+) -> FramerDeframer:
+    """The GDS `space-packet-space-data-link` plugin, command-line defaults, no dictionary."""
     return SpacePacketSpaceDataLinkFramerDeframer(scid=scid, vcid=vcid, frame_size=frame_size)
 
 
 def gds_deframe_stream(deframer: FramerDeframer, chunks: Iterable[bytes]) -> list[bytes]:
-    """Deframe chunks the way the GDS ground handler does: carry the remainder into the next read."""
+    """Deframe chunks as the GDS ground handler does, carrying the remainder to the next read."""
     packets: list[bytes] = []
     remaining = b""
     for chunk in chunks:
@@ -34,7 +36,7 @@ def chunked(data: bytes, sizes: Iterable[int]) -> list[bytes]:
     pieces, pos, i = [], 0, 0
     while pos < len(data):
         step = sizes[i % len(sizes)]
-        pieces.append(data[pos:pos + step])
+        pieces.append(data[pos : pos + step])
         pos += step
         i += 1
     return pieces

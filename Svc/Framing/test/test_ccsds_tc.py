@@ -35,7 +35,8 @@ def reasons(deframer):
 
 
 def test_gds_defaults_match_ours():
-    # Without a dictionary the GDS falls back to SCID 0x44; `--vcid` defaults to 1; TM frames of 1024.
+    # Without a dictionary the GDS falls back to SCID 0x44; `--vcid` defaults to 1; TM frames of
+    # 1024.
     gds = SpaceDataLinkFramerDeframer(scid=None, vcid=DEFAULT_VCID, frame_size=None)
     assert gds.scid == DEFAULT_SCID == 0x44
     assert gds.frame_size == 1024
@@ -44,7 +45,8 @@ def test_gds_defaults_match_ours():
 
 def test_gds_packet_data_field_already_starts_with_descriptor():
     framed = gds_ccsds().frame(b"\x00\x03\x01\x02")
-    # TC header, then a TC space packet whose APID is 3 and whose data field is the whole F Prime packet.
+    # TC header, then a TC space packet whose APID is 3 and whose data field is the whole F Prime
+    # packet.
     assert framed[5:11] == bytes.fromhex("1003c0000003")
     assert framed[11:-2] == b"\x00\x03\x01\x02"
 
@@ -71,7 +73,9 @@ def test_gds_scid_and_vcid_options_are_honoured():
     gds = gds_ccsds(scid=0x123, vcid=5)
     deframer = TcDeframer(scid=0x123, vcid=5)
     assert deframer.feed(gds.frame(PACKETS[0])) == [PACKETS[0]]
-    assert TcFramer(scid=0x123, vcid=5).frame(PACKETS[0]) == gds_ccsds(scid=0x123, vcid=5).frame(PACKETS[0])
+    assert TcFramer(scid=0x123, vcid=5).frame(PACKETS[0]) == gds_ccsds(scid=0x123, vcid=5).frame(
+        PACKETS[0]
+    )
 
 
 def test_framer_limits():
@@ -101,7 +105,9 @@ def test_wrong_scid_reported_and_next_frame_delivered():
 
 def test_wrong_vcid_reported():
     deframer = TcDeframer()
-    assert deframer.feed(gds_ccsds(vcid=2).frame(good(1)) + gds_ccsds().frame(good(2))) == [good(2)]
+    assert deframer.feed(gds_ccsds(vcid=2).frame(good(1)) + gds_ccsds().frame(good(2))) == [
+        good(2)
+    ]
     assert reasons(deframer) == [ProblemReason.WRONG_VCID]
 
 
@@ -119,7 +125,10 @@ def test_truncated_frame_then_good_frames():
     gds = gds_ccsds()
     truncated = gds.frame(good(1))[:-5]
     deframer = TcDeframer()
-    assert feed_all(deframer, [truncated, gds.frame(good(2)), gds.frame(good(3))]) == [good(2), good(3)]
+    assert feed_all(deframer, [truncated, gds.frame(good(2)), gds.frame(good(3))]) == [
+        good(2),
+        good(3),
+    ]
     assert deframer.stats.crc_errors == 1
 
 
@@ -154,20 +163,38 @@ def test_length_beyond_configured_limit_reported():
 
 
 def test_several_packets_in_one_frame_and_idle_skipped():
-    field = (build_packet(PacketType.TC, 0, 0, good(1)) + build_packet(PacketType.TC, 0x7FF, 0, bytes(3))
-             + build_packet(PacketType.TC, 3, 0, b"\x00\x03file"))
+    field = (
+        build_packet(PacketType.TC, 0, 0, good(1))
+        + build_packet(PacketType.TC, 0x7FF, 0, bytes(3))
+        + build_packet(PacketType.TC, 3, 0, b"\x00\x03file")
+    )
     deframer = TcDeframer()
     assert deframer.feed(tc_frame(field)) == [good(1), b"\x00\x03file"]
     assert deframer.stats.idle_packets == 1
     assert deframer.problems == []
 
 
-@pytest.mark.parametrize("field, reason", [
-    (build_packet(PacketType.TM, 0, 0, good(1)), ProblemReason.BAD_PACKET),  # TM packet on uplink
-    (build_packet(PacketType.TC, 0, 0, good(1)) + b"\x00", ProblemReason.BAD_PACKET),  # trailing byte
-    (build_packet(PacketType.TC, 0, 0, good(1))[:-1], ProblemReason.BAD_PACKET),  # packet overruns field
-    (build_packet(PacketType.TC, 3, 0, good(1)), ProblemReason.APID_MISMATCH),  # APID 3, descriptor 0
-])
+@pytest.mark.parametrize(
+    "field, reason",
+    [
+        (
+            build_packet(PacketType.TM, 0, 0, good(1)),
+            ProblemReason.BAD_PACKET,
+        ),  # TM packet on uplink
+        (
+            build_packet(PacketType.TC, 0, 0, good(1)) + b"\x00",
+            ProblemReason.BAD_PACKET,
+        ),  # trailing byte
+        (
+            build_packet(PacketType.TC, 0, 0, good(1))[:-1],
+            ProblemReason.BAD_PACKET,
+        ),  # packet overruns field
+        (
+            build_packet(PacketType.TC, 3, 0, good(1)),
+            ProblemReason.APID_MISMATCH,
+        ),  # APID 3, descriptor 0
+    ],
+)
 def test_bad_packet_in_intact_frame(field, reason):
     deframer = TcDeframer()
     assert deframer.feed(tc_frame(field) + gds_ccsds().frame(good(2))) == [good(2)]

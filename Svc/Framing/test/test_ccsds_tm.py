@@ -4,7 +4,9 @@ import logging
 import random
 
 import pytest
-from fprime_gds.common.communication.ccsds.tm_frame_aggregator import TmFrameAggregatorFramerDeframer
+from fprime_gds.common.communication.ccsds.tm_frame_aggregator import (
+    TmFrameAggregatorFramerDeframer,
+)
 from spacepackets.ccsds.tm_frame import TmTransferFrame
 
 from Svc.Framing.ccsds_framing import FHP_NO_PACKET_START, TmDeframer, TmFramer
@@ -19,7 +21,7 @@ DATA_FIELD = 1024 - 6 - 2
 
 @pytest.fixture
 def no_gds_warnings(capsys, caplog):
-    """The GDS reports CRC, loss and sequence trouble on stderr or its 'framing' logger: demand silence."""
+    """The GDS reports CRC, loss and sequence trouble on stderr or its logger: demand silence."""
     caplog.set_level(logging.WARNING)
     yield
     assert "[WARNING]" not in capsys.readouterr().err
@@ -48,8 +50,8 @@ def test_several_packets_per_frame_deframe_with_gds(no_gds_warnings):
     assert framer.pending == 0 and framer.flush() == b""
 
 
-# The leftover room after a packet ranges over the cases where an idle packet fits (>= 7 bytes) and where
-# it does not (1..6 bytes: the idle packet spans into one more frame).
+# The leftover room after a packet ranges over the cases where an idle packet fits (>= 7 bytes) and
+# where it does not (1..6 bytes: the idle packet spans into one more frame).
 @pytest.mark.parametrize("room", range(0, 9))
 def test_idle_fill_for_every_leftover_room(room, no_gds_warnings):
     framer = TmFramer()
@@ -83,18 +85,26 @@ def test_scid_and_vcid_with_gds(no_gds_warnings):
 def test_frame_fields_parse_with_spacepackets():
     framer = TmFramer()
     stream = framer.frame(tlm(1, 2000)) + framer.frame(tlm(2, 5000))
-    frames = [TmTransferFrame.unpack(stream[i:i + 1024], 1024, True) for i in range(0, len(stream), 1024)]
+    frames = [
+        TmTransferFrame.unpack(stream[i : i + 1024], 1024, True)
+        for i in range(0, len(stream), 1024)
+    ]
     headers = [f.primary_header for f in frames]
     assert [h.master_ch_frame_count for h in headers] == list(range(len(frames)))
     assert [h.vc_frame_count for h in headers] == list(range(len(frames)))
-    assert {(h.master_channel_id.spacecraft_id, h.vc_id, h.ocf_flag) for h in headers} == {(0x44, 1, False)}
+    assert {(h.master_channel_id.spacecraft_id, h.vc_id, h.ocf_flag) for h in headers} == {
+        (0x44, 1, False)
+    }
     statuses = [h.frame_datafield_status for h in headers]
-    assert {(s.secondary_header_flag, s.sync_flag, s.packet_order_flag, s.segment_len_id) for s in statuses} == {
-        (False, False, False, 3)}
-    # Packet 1 (2006 bytes) ends 990 bytes into frame 1, where idle fill starts; packet 2 (5006 bytes)
-    # fills frames 2..5 and ends 942 bytes into frame 6.
+    assert {
+        (s.secondary_header_flag, s.sync_flag, s.packet_order_flag, s.segment_len_id)
+        for s in statuses
+    } == {(False, False, False, 3)}
+    # Packet 1 (2006 bytes) ends 990 bytes into frame 1, where idle fill starts; packet 2 (5006
+    # bytes) fills frames 2..5 and ends 942 bytes into frame 6.
     assert [s.first_header_pointer for s in statuses] == (
-        [0, 2006 - DATA_FIELD, 0] + [FHP_NO_PACKET_START] * 3 + [5006 - 4 * DATA_FIELD])
+        [0, 2006 - DATA_FIELD, 0] + [FHP_NO_PACKET_START] * 3 + [5006 - 4 * DATA_FIELD]
+    )
     first = SpacePacketHeader.unpack(frames[0].data_field[:6])
     assert (first.apid, first.seq_count, first.packet_len) == (1, 0, 2006)
     assert frames[0].data_field[6:8] == b"\x00\x01"  # the descriptor stays inside the data field
@@ -103,8 +113,13 @@ def test_frame_fields_parse_with_spacepackets():
 def test_sequence_count_per_apid():
     framer = TmFramer()
     stream = b"".join(framer.frame(tlm(0, 10, descriptor=d)) for d in [1, 1, 2, 1, 2])
-    counts = [(SpacePacketHeader.unpack(stream[i + 6:i + 12]).apid, SpacePacketHeader.unpack(stream[i + 6:i + 12]).seq_count)
-              for i in range(0, len(stream), 1024)]
+    counts = [
+        (
+            SpacePacketHeader.unpack(stream[i + 6 : i + 12]).apid,
+            SpacePacketHeader.unpack(stream[i + 6 : i + 12]).seq_count,
+        )
+        for i in range(0, len(stream), 1024)
+    ]
     assert counts == [(1, 0), (1, 1), (2, 0), (1, 2), (2, 1)]
 
 
@@ -136,10 +151,15 @@ def test_random_traffic_agrees_with_gds(no_gds_warnings):
     framer = TmFramer(frame_size=256)
     packets, stream = [], b""
     for _ in range(300):
-        packet = tlm(rng.randrange(256), rng.choice([2, 3, 30, 250, 251, 252, 700]), rng.choice([1, 2, 4, 5]))
+        packet = tlm(
+            rng.randrange(256),
+            rng.choice([2, 3, 30, 250, 251, 252, 700]),
+            rng.choice([1, 2, 4, 5]),
+        )
         packets.append(packet)
         stream += framer.frame(packet, flush=rng.random() < 0.3)
     stream += framer.flush()
+    assert framer.frames_sent > 256  # both 8-bit frame counts wrap
     sizes = [rng.randrange(1, 600) for _ in range(50)]
     assert gds_deframe_stream(gds_ccsds(frame_size=256), chunked(stream, sizes)) == packets
     ours = TmDeframer(frame_size=256)
@@ -152,7 +172,7 @@ def reasons(deframer):
 
 
 def frames_of(stream: bytes, size: int = 1024) -> list[bytes]:
-    return [stream[i:i + size] for i in range(0, len(stream), size)]
+    return [stream[i : i + size] for i in range(0, len(stream), size)]
 
 
 def test_deframer_frame_loss_drops_spanning_packet_only():
@@ -177,15 +197,25 @@ def test_deframer_bad_crc_wrong_ids_and_garbage():
     ours = TmFramer()
     bad = bytearray(ours.frame(tlm(1, 10)))
     bad[500] ^= 0xFF
-    stream = (bytes(bad) + TmFramer(scid=0x45).frame(tlm(2, 10)) + TmFramer(vcid=2).frame(tlm(3, 10))
-              + b"\xff" * 5 + ours.frame(tlm(4, 10)))
+    stream = (
+        bytes(bad)
+        + TmFramer(scid=0x45).frame(tlm(2, 10))
+        + TmFramer(vcid=2).frame(tlm(3, 10))
+        + b"\xff" * 5
+        + ours.frame(tlm(4, 10))
+    )
     deframer = TmDeframer()
     assert deframer.feed(stream) == [tlm(4, 10)]
     found = reasons(deframer)
-    for reason in (ProblemReason.CRC_ERROR, ProblemReason.WRONG_SCID, ProblemReason.WRONG_VCID,
-                   ProblemReason.GARBAGE):
+    for reason in (
+        ProblemReason.CRC_ERROR,
+        ProblemReason.WRONG_SCID,
+        ProblemReason.WRONG_VCID,
+        ProblemReason.GARBAGE,
+    ):
         assert reason in found
-    # The damaged frame was the first on the channel, so nothing tells the good one (count 1) followed a loss.
+    # The damaged frame was the first on the channel, so nothing tells the good one (count 1)
+    # followed a loss.
     assert ProblemReason.FRAME_LOSS not in found
 
 

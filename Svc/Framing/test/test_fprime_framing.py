@@ -93,15 +93,17 @@ def test_corrupted_payload_is_not_delivered():
 def test_truncated_frame_then_good_frame():
     truncated = frame(good(1))[:-7]
     deframer = FprimeDeframer()
-    # The truncated frame swallows the start of the next one until its claimed length is in: then its CRC
-    # fails and the scan restarts right after its start word, finding the good frame.
+    # The truncated frame swallows the start of the next one until its claimed length is in: then
+    # its CRC fails and the scan restarts right after its start word, finding the good frame.
     assert feed_all(deframer, [truncated, frame(good(2)), frame(good(3))]) == [good(2), good(3)]
     assert deframer.stats.crc_errors == 1
 
 
 def test_garbage_between_frames_is_one_problem_per_run():
     deframer = FprimeDeframer()
-    stream = frame(good(1)) + b"\x01\x02 noise \xde\xad" + frame(good(2)) + bytes(50) + frame(good(3))
+    stream = (
+        frame(good(1)) + b"\x01\x02 noise \xde\xad" + frame(good(2)) + bytes(50) + frame(good(3))
+    )
     assert deframer.feed(stream) == [good(1), good(2), good(3)]
     assert reasons(deframer) == [ProblemReason.GARBAGE, ProblemReason.GARBAGE]
     assert [p.discarded for p in deframer.problems] == [11, 50]
@@ -109,9 +111,11 @@ def test_garbage_between_frames_is_one_problem_per_run():
     assert deframer.stats.garbage_runs == 2
 
 
-# A length of 0xDEADBEEF is itself a start word: only the first start word is skipped, so it is examined
-# (and rejected) as a second header.
-@pytest.mark.parametrize("length, errors", [(GDS_MAX_PACKET_SIZE + 1, 1), (0xFFFFFFFF, 1), (0xDEADBEEF, 2)])
+# A length of 0xDEADBEEF is itself a start word: only the first start word is skipped, so it is
+# examined (and rejected) as a second header.
+@pytest.mark.parametrize(
+    "length, errors", [(GDS_MAX_PACKET_SIZE + 1, 1), (0xFFFFFFFF, 1), (0xDEADBEEF, 2)]
+)
 def test_absurd_length_rejected_immediately(length, errors):
     deframer = FprimeDeframer()
     header = struct.pack(">II", 0xDEADBEEF, length)
