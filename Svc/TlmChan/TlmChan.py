@@ -1,0 +1,93 @@
+"""Svc.TlmChan: latest value of every telemetry channel, downlinked as TELEM packets per cycle."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from Fw.component import component_base
+from Fw.packets import build_channel, channel_packet, constant, descriptor_codec
+from Fw.time import Time
+
+TlmChanComponentBase = component_base("Svc.TlmChan")
+
+
+@dataclass
+class ChannelEntry:
+    time: Time
+    value: bytes
+    updated: bool
+
+
+class TlmChan(TlmChanComponentBase):
+    """Telemetry database and packetizer.
+
+    `TlmRecv` stores the newest (time, value) of a channel and marks it updated; `Run`
+    sends every updated channel, oldest-registered first, packed into TELEM packets of at
+    most `max_packet_size` bytes, and clears the marks. A channel written several times
+    between two cycles goes out once, with its newest value.
+    """
+
+    def __init__(self, name: str, base_id: int = 0, queue_depth: int | None = None):
+        super().__init__(name, base_id, queue_depth)
+        # Insertion order = first-write order, so packets are laid out the same every cycle.
+        self.channels: dict[int, ChannelEntry] = {}
+        self.max_packet_size = int(constant("TlmChanMaxPacketSize"))
+        self.max_channels = int(constant("TlmChanMaxChannels"))
+        self.packets_sent = 0
+
+    def configure(self, *, max_packet_size: int | None = None,
+                  max_channels: int | None = None) -> None:
+        """Overrides the packet size limit (bytes, descriptor included) and the table size."""
+        if max_packet_size is not None:
+            smallest = len(channel_packet([build_channel(0, Time(), b"\x00")]))
+            if max_packet_size < smallest:
+                raise ValueError(f"{self.name}: max_packet_size {max_packet_size} cannot hold "
+                                 f"one record (at least {smallest} bytes)")
+            self.max_packet_size = int(max_packet_size)
+        if max_channels is not None:
+            if max_channels < 1:
+                raise ValueError(f"{self.name}: max_channels must be positive")
+            self.max_channels = int(max_channels)
+
+    # ------------------------------------------------------------------- ports
+    def TlmRecv_handler(self, portNum: int, id: int, timeTag: Time, val: bytes) -> None:
+        entry = self.channels.get(id)
+        if entry is None:
+            if len(self.channels) >= self.max_channels:
+                self.log_WARNING_HI_ChannelTableFull(id, len(self.channels))
+                return
+            self.channels[id] = ChannelEntry(timeTag, bytes(val), True)
+            return
+        entry.time, entry.value, entry.updated = timeTag, bytes(val), True
+
+    def TlmGet_handler(self, portNum: int, id: int, *_refs) -> tuple[str, Time, bytes]:
+        """(valid, time tag, serialized value); INVALID for a channel never written."""
+        entry = self.channels.get(id)
+        if entry is None:
+            return "INVALID", Time(), b""
+        return "VALID", entry.time, entry.value
+
+    def Run_handler(self, portNum: int, context: int) -> None:
+        header = len(descriptor_codec().serialize(0))
+        records: list[bytes] = []
+        size = header
+        for channel_id, entry in self.channels.items():
+            if not entry.updated:
+                continue
+            entry.updated = False
+            record = build_channel(channel_id, entry.time, entry.value)
+            if header + len(record) > self.max_packet_size:
+                self.log_WARNING_HI_ChannelTooLarge(channel_id, header + len(record),
+                                                    self.max_packet_size)
+                continue
+            if size + len(record) > self.max_packet_size:
+                self._send(records)
+                records, size = [], header
+            records.append(record)
+            size += len(record)
+        if records:
+            self._send(records)
+
+    def _send(self, records: list[bytes]) -> None:
+        if self.isConnected_PktSend_OutputPort(0):
+            self.PktSend_out(0, channel_packet(records), 0)
+            self.packets_sent += 1
