@@ -19,7 +19,7 @@ import logging
 import threading
 from typing import Any, Callable
 
-from Fw.spec import (SEVERITY_VALUES, CommandSpec, ComponentSpec, EventSpec, PortSpec,
+from Fw.spec import (CommandSpec, ComponentSpec, EventSpec, PortSpec, build_spec,
                      format_event, spec_for)
 from Fw.time import Time
 from Fw.types import SerializationError, deserialize_args, serialize_args
@@ -167,6 +167,9 @@ class ComponentBase:
         if kind == "port":
             _, port, num, args = message
             getattr(self, f"{port}_handler")(num, *args)
+        elif kind == "internal":
+            _, port, args = message
+            getattr(self, f"{port}_internalInterfaceHandler")(*args)
         else:
             _, command, op_code, cmd_seq, args = message
             self._run_command(command, op_code, cmd_seq, args)
@@ -362,6 +365,13 @@ def _make_input(port: PortSpec):
     return entry
 
 
+def _make_internal(port: PortSpec):
+    def invoke(self, *args):
+        self._enqueue(port, ("internal", port.name, args))
+    invoke.__name__ = f"{port.name}_internalInterfaceInvoke"
+    return invoke
+
+
 def _missing(name: str, what: str):
     def handler(self, *args):
         raise NotImplementedError(f"{type(self).__name__} does not implement {what} {name}")
@@ -400,14 +410,22 @@ def _make_param_get(param):
 _BASES: dict[str, type] = {}
 
 
-def component_base(qualified_name: str) -> type:
-    """The generated base class of an FPP component (built from the model once)."""
-    spec = spec_for(qualified_name)
+def component_base(qualified_name: str, model=None) -> type:
+    """The generated base class of an FPP component (built from the model once).
+
+    The model defaults to the project's; tests may pass a model of their own.
+    """
+    spec = spec_for(qualified_name) if model is None else build_spec(model, qualified_name)
     key = f"{qualified_name}@{id(spec)}"
     if key in _BASES:
         return _BASES[key]
     ns: dict[str, Any] = {"SPEC": spec, "__doc__": f"Generated base of {qualified_name}."}
     for port in spec.ports.values():
+        if port.direction == "internal":
+            ns[f"{port.name}_internalInterfaceInvoke"] = _make_internal(port)
+            ns[f"{port.name}_internalInterfaceHandler"] = _missing(
+                f"{port.name}_internalInterfaceHandler", "internal port handler")
+            continue
         if port.direction == "output":
             if port.role is None:
                 ns[f"{port.name}_out"] = _make_output(port)

@@ -50,7 +50,10 @@ class TypeResolver:
         if isinstance(t, (fpp.Type.Enum, fpp.Type.Array, fpp.Type.Struct)):
             name = self.analysis.get_qualified_name(t.def_symbol)
             if name not in self._named:
-                self._named[name] = self._build_named(name, t)
+                # A use of a type (e.g. a struct member) may carry it unfinished: take the
+                # definition's own type, which has its sizes resolved.
+                canonical = self.analysis.type_map.get(t.def_symbol.definition.node_id, t)
+                self._named[name] = self._build_named(name, canonical)
             return self._named[name]
         raise TypeError(f"unsupported FPP type {t}")
 
@@ -63,7 +66,7 @@ class TypeResolver:
             return EnumCodec(name, IntCodec(str(t.rep_type.name)), constants, default)
         if isinstance(t, fpp.Type.Array):
             element = self.codec(t.anon_array.elt_type)
-            return ArrayCodec(name, element, t.anon_array.size)
+            return ArrayCodec(name, element, int(t.array_size))
         members = []
         sizes = t.sizes
         member_types = dict(t.anon_struct.members)

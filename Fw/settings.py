@@ -153,7 +153,7 @@ def load_settings(path: Path | str | None = None) -> Settings:
                     values[section][key] = convert(text)
                 except ValueError as error:
                     reason = str(error)
-                    if reason.startswith("invalid literal"):
+                    if reason.startswith(("invalid literal", "could not convert")):
                         reason = "is not a number"
                     raise SettingsError(f"{path}: [{section}] {key} = {text!r} {reason}") from None
             elif default is None:

@@ -35,7 +35,7 @@ SPECIAL_ROLES = {
 @dataclass
 class PortSpec:
     name: str
-    direction: str            # "input" | "output"
+    direction: str            # "input" | "output" | "internal"
     kind: str                 # "sync" | "guarded" | "async" | "output"
     size: int
     port_type: str            # qualified port name, e.g. "Fw.Cmd", or "serial"
@@ -178,8 +178,13 @@ def build_spec(model: fpp.Model, qualified_name: str) -> ComponentSpec:
             queue_full = _queue_full(pi.queue_full)
             if pi.queue_full is not None and direction == "input":
                 pkind = "async"
+        elif isinstance(pi, fpp.PortInstance.Internal):
+            spec.ports[name] = PortSpec(name, "internal", "async", 1, "internal",
+                                        _args(resolver, pi.node.params), None, pi.priority or 0,
+                                        _queue_full(pi.queue_full))
+            continue
         else:
-            continue  # internal ports are not modelled yet
+            continue
         ty = pi.type
         if isinstance(ty, fpp.PortInstanceType.DefPort):
             definition = ty.definition

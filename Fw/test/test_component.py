@@ -1,0 +1,183 @@
+"""The generated component base and Tester, on a component with every feature."""
+import pytest
+
+from Fw.component import QueueFullAssert, unimplemented
+from Fw.runtime import Runtime, seconds
+from Fw.tester import tester_for
+from Fw.time import Time
+from Fw.test.kitchen import Kitchen, KitchenBase
+
+POSE = {"position": [1.0, -2.5, 3.25], "heading": 0.5, "mode": "LOCALIZE", "flags": [True, False]}
+TYPES = (255, -128, 65535, -32768, 2**32 - 1, -2**31, 2**64 - 1, -2**63, 1.5, -2.25, True,
+         "DRIVE", "a string")
+
+
+@pytest.fixture
+def t():
+    return tester_for(Kitchen())
+
+
+def test_generated_names_exist():
+    for name in ("pingOut_out", "syncIn_handlerBase", "log_ACTIVITY_HI_PoseSet",
+                 "log_WARNING_LO_Noisy_ThrottleClear", "tlmWrite_Changed", "paramGet_Gain",
+                 "work_internalInterfaceInvoke", "SET_POSE_cmdHandler", "isConnected_pingOut_OutputPort"):
+        assert hasattr(KitchenBase, name), name
+
+
+def test_unimplemented_handlers_are_listed():
+    assert "SET_POSE_cmdHandler" in unimplemented(KitchenBase)
+    assert "syncIn_handler" in unimplemented(KitchenBase)
+    assert unimplemented(Kitchen) == []
+
+
+def test_sync_port_runs_in_caller_and_output_port_numbers(t):
+    t.invoke_to_syncIn(1, 41)
+    assert t.component.calls == [("sync", 41)]
+    t.assert_from_pingOut(0, 42)
+    assert t.from_port["pingOut"][0][0] == 1
+
+
+def test_async_ports_are_queued_and_dispatched_by_priority(t):
+    t.invoke_to_lowIn(0, 1)
+    t.invoke_to_asyncIn(0, 2)
+    t.component.work_internalInterfaceInvoke(3)
+    assert t.component.calls == []
+    assert t.dispatchAll() == 3
+    assert t.component.calls == [("internal", 3), ("async", 2), ("low", 1)]
+
+
+def test_queue_full_behaviours(t):
+    for i in range(4):
+        t.invoke_to_lowIn(0, i)
+    t.invoke_to_asyncIn(0, 99)          # drop
+    t.invoke_to_hookIn(0, 7)            # hook
+    assert t.component.overflows == [7]
+    assert t.component.queue.dropped == 2
+    with pytest.raises(QueueFullAssert):
+        t.invoke_to_lowIn(0, 5)         # assert (the default)
+
+
+def test_struct_array_enum_command_and_event(t):
+    t.sendCmd_SET_POSE(5, POSE, "home")
+    t.assert_cmd_response(0, t.opcode("SET_POSE"), 5, "OK")
+    t.assert_events_PoseSet(0, POSE, "home")
+    t.assert_tlm_PoseTlm(0, POSE)
+    assert t.events[0].text.startswith("pose { position = [1.0, -2.5, 3.25]")
+
+
+def test_every_primitive_type_round_trips(t):
+    t.sendCmd_TYPES(1, *TYPES)
+    t.dispatchAll()
+    assert t.component.calls == [("types", TYPES)]
+
+
+@pytest.mark.parametrize("index,bad", [(0, 256), (1, -129), (6, -1), (7, 2**63), (10, 1),
+                                      (11, "WALK"), (12, 3)])
+def test_out_of_range_values_are_refused_before_sending(t, index, bad):
+    values = list(TYPES)
+    values[index] = bad
+    with pytest.raises(ValueError):
+        t.sendCmd_TYPES(1, *values)
+
+
+def test_bad_enum_and_bool_bytes_are_format_errors(t):
+    opcode = t.opcode("SET_POSE")
+    good = bytearray(b"".join([
+        t.spec.commands[opcode - 0x1000].args[0].codec.serialize(POSE),
+        t.spec.commands[opcode - 0x1000].args[1].codec.serialize("x")]))
+    bad_enum = bytearray(good)
+    bad_enum[28] = 4                    # Mode has no value 4
+    t.sendRawCmd(opcode, 1, bytes(bad_enum))
+    bad_bool = bytearray(good)
+    bad_bool[29] = 0x01                 # a bool is 0x00 or 0xFF
+    t.sendRawCmd(opcode, 2, bytes(bad_bool))
+    t.sendRawCmd(opcode, 3, bytes(good))
+    assert [r.response for r in t.cmd_responses] == ["FORMAT_ERROR", "FORMAT_ERROR", "OK"]
+
+
+def test_guarded_command_and_unknown_opcode(t):
+    t.sendCmd_GUARDED(4)
+    t.assert_cmd_response(0, t.opcode("GUARDED"), 4, "EXECUTION_ERROR")
+    t.sendRawCmd(0x1000 + 0x77, 5, b"")
+    t.assert_cmd_response(1, 0x1077, 5, "INVALID_OPCODE")
+
+
+def test_event_format_specifiers(t):
+    t.component.log_DIAGNOSTIC_Hex(255, 2.0 / 3)
+    assert t.events[0].text == "0xff 0.67"
+
+
+def test_throttle_and_clear(t):
+    for n in range(5):
+        t.component.log_WARNING_LO_Noisy(n)
+    t.assert_events_Noisy_size(3)
+    t.component.log_WARNING_LO_Noisy_ThrottleClear()
+    t.component.log_WARNING_LO_Noisy(9)
+    t.assert_events_Noisy_size(4)
+
+
+def test_throttle_with_interval_reopens_after_it(t):
+    for n in range(3):
+        t.component.log_WARNING_LO_Timed(n)
+    t.assert_events_Timed_size(2)
+    t.setTestTime(Time(11, 0))
+    t.component.log_WARNING_LO_Timed(3)
+    t.assert_events_Timed_size(3)
+
+
+def test_telemetry_update_on_change_and_always(t):
+    for v in (1, 1, 2, 2):
+        t.component.tlmWrite_Changed(v)
+        t.component.tlmWrite_Always(v)
+    t.assert_tlm_Changed_size(2)
+    t.assert_tlm_Always_size(4)
+
+
+def test_parameters_default_load_set_and_save(t):
+    k = t.component
+    assert k.paramGet_Gain() == (1.5, "UNINIT")
+    t.paramSet_Label("stored")
+    k.loadParameters()
+    assert k.paramGet_Label() == ("stored", "VALID")
+    assert k.paramGet_Gain() == (1.5, "DEFAULT")
+    assert k.paramGet_ModeParam() == ("DRIVE", "DEFAULT")
+    t.sendCmd_GAIN_PRM_SET(1, 2.5)
+    assert k.paramGet_Gain() == (2.5, "VALID")
+    t.sendCmd_GAIN_PRM_SAVE(2)
+    assert [r.response for r in t.cmd_responses] == ["OK", "OK"]
+    pid, data = t.param_saved[0]
+    assert data == b"\x40\x20\x00\x00" and pid == k.base_id + k.SPEC.params[0].id
+    assert k.updated[-1] == pid
+
+
+def test_corrupt_stored_parameter_falls_back_to_default(t):
+    t.param_store[t.component.base_id + 0] = b"\x00"  # 1 byte for an F32
+    t.component.loadParameters()
+    assert t.component.paramGet_Gain() == (1.5, "INVALID")
+
+
+def test_registration_sends_every_opcode(t):
+    t.component.regCommands()
+    assert sorted(t.registered) == sorted(0x1000 + op for op in t.spec.commands)
+
+
+def test_unconnected_output_port_raises():
+    from Fw.component import PortNotConnected
+    k = Kitchen()
+    with pytest.raises(PortNotConnected):
+        k.pingOut_out(0, 1)
+
+
+def test_active_thread_dispatches_in_virtual_time():
+    from Fw.test.kitchen import MODEL  # noqa: F401  (same model)
+    runtime = Runtime()
+    t = tester_for(Kitchen(), runtime)
+    t.use_runtime_time = True
+    k = t.component
+    k.SPEC.kind  # queued: no thread; dispatch by timer instead
+    runtime.every(seconds(1), k.dispatch_all)
+    t.invoke_to_asyncIn(0, 1)
+    runtime.run_for(seconds(0.5))
+    assert k.calls == []
+    runtime.run_for(seconds(0.6))
+    assert k.calls == [("async", 1)]
