@@ -162,9 +162,7 @@ class _SpacePacketDeframer(StreamDeframer):
         return out
 
 
-# -------------------------------------------------------------------------------------------------
-# -------- TC (uplink) ----------------------------------------------------------------------------
-# -----------------------------
+# --- TC (uplink) ---------------------------------------------------------------------------------
 class TcFramer:
     """Builds TC frames the way the GDS does (bypass, type-D, sequence 0, one packet per frame).
 
@@ -300,9 +298,7 @@ class TcDeframer(_SpacePacketDeframer):
         return Accept(total, self._fprime_packets(pairs))
 
 
-# -------------------------------------------------------------------------------------------------
-# -------- TM (downlink) --------------------------------------------------------------------------
-# -------------------------------
+# --- TM (downlink) -------------------------------------------------------------------------------
 class TmFramer:
     """Packs F Prime packets into fixed-size TM frames the GDS deframes.
 

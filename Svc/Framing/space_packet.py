@@ -61,6 +61,8 @@ class SequenceCounter:
 
 def build_packet(packet_type: PacketType, apid: int, seq_count: int, data: bytes) -> bytes:
     """One unsegmented Space Packet without secondary header."""
+    if not 0 <= apid <= IDLE_APID:
+        raise ValueError(f"APID {apid:#x} does not fit 11 bits")
     if not 1 <= len(data) <= MAX_DATA_SIZE:
         raise ValueError(
             f"space packet data field must be 1..{MAX_DATA_SIZE} bytes, got {len(data)}"

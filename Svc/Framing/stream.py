@@ -71,8 +71,7 @@ class StreamDeframer(ProblemReporter, ABC):
         self._buffer = bytearray()
         self._garbage_run = 0
 
-    # -- subclass hooks
-    # -------------------------------------------------------------------------------
+    # -- subclass hooks ---------------------------------------------------------------------------
     @property
     @abstractmethod
     def _candidates(self) -> re.Pattern[bytes]:
@@ -87,8 +86,7 @@ class StreamDeframer(ProblemReporter, ABC):
     def _examine(self, buf: bytearray, pos: int) -> Verdict:
         """Judge the bytes at buf[pos:], where `_candidates` matched a frame start."""
 
-    # -- public API
-    # ------------------------------------------------------------------------------------
+    # -- public API -------------------------------------------------------------------------------
     @property
     def buffered(self) -> int:
         """Bytes held for the next feed (a partial frame or a partial sync token)."""
@@ -123,8 +121,7 @@ class StreamDeframer(ProblemReporter, ABC):
     def _on_reset(self) -> None:
         """Subclasses forget cross-frame state here."""
 
-    # -- scanning
-    # --------------------------------------------------------------------------------------
+    # -- scanning ---------------------------------------------------------------------------------
     def _scan(self, buf: bytearray, packets: list[bytes]) -> int:
         pos = 0
         end = len(buf)

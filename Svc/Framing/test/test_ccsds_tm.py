@@ -64,7 +64,7 @@ def test_idle_fill_for_every_leftover_room(room, no_gds_warnings):
     assert framer.frames_sent == first_call_frames + 1 + 3 + 1
 
 
-@pytest.mark.parametrize("frame_size", [64, 255, 2048])
+@pytest.mark.parametrize("frame_size", [22, 64, 255, 2048])
 def test_configurable_frame_size_with_gds(frame_size, no_gds_warnings):
     framer = TmFramer(frame_size=frame_size)
     packets = [tlm(n, size) for n, size in enumerate([3, 50, 300, 1500, 4000])]
