@@ -1,7 +1,7 @@
 """NavCam renderer for synthetic panoramas (simulation only; the onboard program never imports it)."""
 from .navcam import (Lighting, RenderedView, Scene, SensorModel, Sun, default_wedges, expose, flat_images,
                      render_panorama, render_view, rover_pose_on_terrain)
-from .rover_body import RoverBody
+from ..stereo.body import RoverBody
 from .terrain import Terrain
 
 __all__ = ["Lighting", "RenderedView", "RoverBody", "Scene", "SensorModel", "Sun", "Terrain",

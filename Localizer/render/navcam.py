@@ -16,9 +16,9 @@ from ..stereo.camera import CameraIntrinsics, StereoRig
 from ..stereo.geometry import Attitude, attitude_from_slope
 from ..stereo.panorama import Panorama, Wedge
 from .raycast import cast
-from .rover_body import RoverBody
+from ..stereo.body import RoverBody
 from .shadows import lit_fraction, sun_vector
-from .terrain import Terrain, sample
+from .terrain import DetailTexture, Terrain, sample
 
 
 @dataclass(frozen=True)
@@ -61,6 +61,7 @@ class Scene:
     sun: Sun = field(default_factory=Sun)
     lighting: Lighting = field(default_factory=Lighting)
     body: RoverBody | None = field(default_factory=RoverBody)
+    detail: DetailTexture | None = field(default_factory=DetailTexture)
 
 
 def camera_centre_rotation(rover_pos: np.ndarray, attitude: Attitude, r_rover_cam: np.ndarray,
@@ -166,6 +167,8 @@ def _shade_terrain(scene: Scene, hits, step: float) -> np.ndarray:
         a = sample(pyr[k], uk, vk)
         w = np.where(sel_lo[sel], 1.0 - frac[sel], frac[sel])
         alb[sel] += w * a
+    if scene.detail is not None:
+        alb = alb * scene.detail.factor(e, n, footprint)
     rad[ok] = alb * (scene.lighting.sun_irradiance * lam + amb)
     return rad
 

@@ -75,8 +75,8 @@ class Terrain:
         return float(sample(self.dem, *self.to_pixel(np.array([e]), np.array([n])))[0])
 
 
-def sample(grid: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Bilinear samples of a float32 grid at (column u, row v), any shape, edges replicated."""
+def sample(grid: np.ndarray, u: np.ndarray, v: np.ndarray, border: int = cv2.BORDER_REPLICATE) -> np.ndarray:
+    """Bilinear samples of a float32 grid at (column u, row v), any shape, edges replicated (or wrapped)."""
     shape = np.shape(u)
     uf = np.asarray(u, dtype=np.float32).ravel()
     vf = np.asarray(v, dtype=np.float32).ravel()
@@ -89,5 +89,51 @@ def sample(grid: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         uf = np.concatenate([uf, np.zeros(pad, np.float32)])
         vf = np.concatenate([vf, np.zeros(pad, np.float32)])
     out = cv2.remap(grid, uf.reshape(rows, _FOLD), vf.reshape(rows, _FOLD), cv2.INTER_LINEAR,
-                    borderMode=cv2.BORDER_REPLICATE)
+                    borderMode=border)
     return out.ravel()[:n].reshape(shape)
+
+
+@dataclass
+class DetailTexture:
+    """Sub-grid albedo texture (sand, pebbles) that a DEM/albedo grid of ~0.1 m cannot hold.
+
+    NavCam resolves ~5 mm at 2 m range, so without it the near field is a magnified, smooth bilinear
+    surface with nothing for stereo to lock onto. Two tiles at incommensurate scales and angles avoid a
+    visible period; a pyramid fades the texture to its mean once a pixel covers many texels.
+    """
+
+    seed: int = 0
+    texel_m: float = 0.01
+    size: int = 512
+    amplitude: float = 0.12
+    _pyr: list = field(default_factory=list, repr=False)
+
+    def __post_init__(self) -> None:
+        rng = np.random.default_rng([int(self.seed), 77])
+        pad = 8  # blur a wrapped copy so the tile stays seamless
+        noise = np.pad(rng.standard_normal((self.size, self.size)).astype(np.float32), pad, mode="wrap")
+        tile = cv2.GaussianBlur(noise, (0, 0), 1.2)[pad:-pad, pad:-pad].copy()
+        tile /= tile.std()
+        self._pyr = [tile]
+        while self._pyr[-1].shape[0] > 8:
+            self._pyr.append(cv2.resize(self._pyr[-1], None, fx=0.5, fy=0.5, interpolation=cv2.INTER_AREA))
+
+    def factor(self, e: np.ndarray, n: np.ndarray, footprint_m: np.ndarray) -> np.ndarray:
+        """Multiplicative albedo factor 1 + a * texture at points with the given pixel footprints."""
+        out = np.zeros(np.shape(e), np.float32)
+        for scale, ang in ((1.0, 0.0), (1.73, 0.64)):
+            c, s = np.cos(ang), np.sin(ang)
+            x = (c * e + s * n) / (self.texel_m * scale)
+            y = (-s * e + c * n) / (self.texel_m * scale)
+            level = np.log2(np.maximum(footprint_m / (self.texel_m * scale), 1.0))
+            k = np.clip(np.rint(level).astype(int), 0, len(self._pyr))  # past the last level: mean 0
+            for lv in range(len(self._pyr)):
+                sel = k == lv
+                if not np.any(sel):
+                    continue
+                size = self._pyr[lv].shape[0]
+                f = 2.0 ** lv
+                u = np.mod(x[sel] / f, size)
+                v = np.mod(y[sel] / f, size)
+                out[sel] += sample(self._pyr[lv], u, v, cv2.BORDER_WRAP)
+        return 1.0 + np.float32(self.amplitude / np.sqrt(2.0)) * out

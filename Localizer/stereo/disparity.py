@@ -20,6 +20,8 @@ class SGBMOptions:
     disp12_max_diff: int = 1
     pre_filter_cap: int = 31
     mode: str = "sgbm"           # "sgbm", "3way" or "hh"
+    texture_window: int = 7
+    texture_threshold: float = 3.5  # local std (8-bit units, 230 = 99.5th pct) below which a pixel is textureless (sky)
     pad_left: bool = True        # pad so the left image's first numDisparities columns still get matched
 
     def to_json(self) -> dict:
@@ -98,3 +100,17 @@ def sky_mask(rectifier: Rectifier, r_site_rect: np.ndarray, max_elevation_deg: f
     """Rectified left pixels whose ray points above ``max_elevation_deg`` in the site frame (sky)."""
     z = rectifier.rect_rays @ r_site_rect[2].astype(np.float32)
     return z > np.float32(np.sin(np.radians(max_elevation_deg)))
+
+
+def texture_mask(rect_left: np.ndarray, window: int, threshold: float, grow: int = 0) -> np.ndarray:
+    """Pixels whose local standard deviation is below ``threshold``: sky and other textureless areas where
+    SGBM's cost is flat and its 'matches' are noise. ``grow`` widens the mask, because SGBM's smoothness
+    term carries the horizon's disparity a few pixels up into the sky (points floating metres up)."""
+    f = rect_left.astype(np.float32)
+    k = (window, window)
+    m = cv2.boxFilter(f, -1, k)
+    m2 = cv2.boxFilter(f * f, -1, k)
+    mask = (m2 - m * m) < np.float32(threshold * threshold)
+    if grow > 0:
+        mask = cv2.dilate(mask.astype(np.uint8), np.ones((2 * grow + 1, 2 * grow + 1), np.uint8)) > 0
+    return mask

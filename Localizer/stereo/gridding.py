@@ -52,3 +52,26 @@ def ring_coverage(valid: np.ndarray, res_m: float, bands: list[tuple[float, floa
         sel = (r >= lo) & (r < hi)
         out[f"{lo:g}-{hi:g}"] = float(valid[sel].mean()) if sel.any() else float("nan")
     return out
+
+
+def median_grid(e: np.ndarray, n: np.ndarray, values: np.ndarray, *, radius_m: float, res_m: float,
+                min_count: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Median of ``values`` per cell (NaN where fewer than ``min_count`` points) and the counts.
+
+    For heights: a few stereo mismatches in a 1 m cell would drag a mean by metres, a median not.
+    """
+    size = grid_size(radius_m, res_m)
+    row, col = cell_index(e, n, size, res_m)
+    inside = (row >= 0) & (row < size) & (col >= 0) & (col < size)
+    flat = row[inside] * size + col[inside]
+    vals = np.asarray(values, np.float64)[inside]
+    order = np.lexsort((vals, flat))
+    flat, vals = flat[order], vals[order]
+    count = np.bincount(flat, minlength=size * size)
+    start = np.concatenate([[0], np.cumsum(count)[:-1]])
+    out = np.full(size * size, np.nan)
+    ok = count >= max(1, min_count)
+    lo = start[ok] + (count[ok] - 1) // 2
+    hi = start[ok] + count[ok] // 2
+    out[ok] = 0.5 * (vals[lo] + vals[hi])
+    return out.reshape(size, size).astype(np.float32), count.reshape(size, size)

@@ -84,7 +84,10 @@ class Panorama:
         if doc.get("radiometry") is not None:
             radiometry = _load_referenced(doc["radiometry"], base, "radiometric model",
                                           RadiometricModel.from_json, verify_md5)
-        attitude = Attitude.from_json(doc.get("attitude", {}))
+        try:
+            attitude = Attitude.from_json(doc["attitude"])
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise InputError("panorama needs an 'attitude' with numeric heading_deg, pitch_deg, roll_deg") from exc
         wedges_doc = doc.get("wedges")
         if not isinstance(wedges_doc, list) or not MIN_WEDGES <= len(wedges_doc) <= MAX_WEDGES:
             raise InputError(f"panorama must list {MIN_WEDGES}-{MAX_WEDGES} wedges")

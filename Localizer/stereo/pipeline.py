@@ -7,8 +7,9 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from .disparity import Rectifier, SGBMOptions, compute_disparity, sky_mask
-from .gridding import mean_grid
+from .body import RoverBody
+from .disparity import Rectifier, SGBMOptions, compute_disparity, sky_mask, texture_mask
+from .gridding import mean_grid, median_grid
 from .panorama import Panorama
 from .radiometry import RadiometricModel, identity_flat_field, normalise_exposures
 from .reproject import rectified_points, site_transform, to_site
@@ -30,6 +31,7 @@ class PipelineOptions:
     max_abs_height_m: float = 10.0   # points this far above/below the rover are mismatches
     rectify_alpha: float = 0.0
     exclude_rover: bool = True
+    body_margin_m: float = 0.15      # rays passing this close to the rover body model are masked
     dem_min_points: int = 3
 
     def to_json(self) -> dict:
@@ -115,7 +117,11 @@ def point_cloud_from_panorama(panorama: Panorama, options: PipelineOptions | Non
         t0 = time.perf_counter()
         (r_l, c_l), _ = rig.camera_poses_in_rover(w.pan_deg, w.tilt_deg)
         R, t = site_transform(rect, r_l, c_l, r_site_rover)
-        disp[~valid_rect | sky_mask(rect, R, opts.sky_elevation_deg)] = np.nan
+        bad = ~valid_rect | sky_mask(rect, R, opts.sky_elevation_deg)
+        bad |= texture_mask(rl, opts.sgbm.texture_window, opts.sgbm.texture_threshold, opts.sgbm.block_size)
+        if opts.exclude_rover:
+            bad |= _body_mask(rect, r_l, c_l, opts.body_margin_m)
+        disp[bad] = np.nan
         pts, pix = rectified_points(disp, rect.Q)
         xyz = to_site(pts, R, t)
         keep = _keep(xyz, r_site_rover, opts)
@@ -126,6 +132,13 @@ def point_cloud_from_panorama(panorama: Panorama, options: PipelineOptions | Non
     return PointCloud(np.concatenate(xyz_all) if xyz_all else np.zeros((0, 3)),
                       np.concatenate(val_all) if val_all else np.zeros(0, np.float32),
                       np.concatenate(wedge_all) if wedge_all else np.zeros(0, np.int16))
+
+
+def _body_mask(rect: Rectifier, r_rover_cam: np.ndarray, c_rover: np.ndarray, margin_m: float) -> np.ndarray:
+    """Rectified left pixels whose rays hit the (dilated) rover body model."""
+    body = RoverBody().dilated(margin_m)
+    rays = rect.rect_rays.reshape(-1, 3).astype(np.float64) @ (r_rover_cam @ rect.R1.T).T
+    return body.ray_mask(c_rover, rays).reshape(rect.rect_rays.shape[:2])
 
 
 def _keep(xyz: np.ndarray, r_site_rover: np.ndarray, opts: PipelineOptions) -> np.ndarray:
@@ -146,8 +159,8 @@ def grids_from_points(cloud: PointCloud, options: PipelineOptions | None = None
     # Depth error grows as range^2; weighting by 1/range^2 lets a near view of a cell dominate a far one.
     w = 1.0 / np.maximum(cloud.range_m, 0.5) ** 2
     app, _ = mean_grid(e, n, cloud.value, radius_m=opts.grid_radius_m, res_m=opts.res_m, weights=w)
-    dem, _ = mean_grid(e, n, z, radius_m=opts.grid_radius_m, res_m=opts.dem_res_m, weights=w,
-                       min_count=opts.dem_min_points)
+    dem, _ = median_grid(e, n, z, radius_m=opts.grid_radius_m, res_m=opts.dem_res_m,
+                         min_count=opts.dem_min_points)
     return app, dem
 
 

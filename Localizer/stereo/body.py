@@ -1,4 +1,8 @@
-"""The rover body as a few boxes in the rover frame, so the deck, RTG and wheels hide part of the view."""
+"""The rover body as a few boxes in the rover frame.
+
+The renderer draws it (the deck, RTG and wheels hide part of the view); the pipeline masks the pixels whose
+rays hit it, as the flight system masks the rover from its NavCam images by pan/tilt.
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -62,3 +66,18 @@ class RoverBody:
         ax = face[idx].astype(int)
         normal[idx, ax] = -np.sign(dirs[idx, ax])
         return best.astype(np.float64), normal
+
+    def dilated(self, margin_m: float) -> "RoverBody":
+        """The same body grown by ``margin_m`` on every side (masks keep clear of mismatches at its edges)."""
+        boxes = tuple((tuple(np.subtract(lo, margin_m)), tuple(np.add(hi, margin_m))) for lo, hi in self.boxes)
+        return RoverBody(boxes, self.albedo)
+
+    def ray_mask(self, origin: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+        """True for rays (N, 3, rover frame) from ``origin`` that hit the body before 10 m."""
+        out = np.zeros(dirs.shape[0], bool)
+        # The body lies below the mast head: only rays going down can reach it.
+        down = np.nonzero(dirs[:, 2] < 0)[0]
+        if down.size:
+            t, _ = self.intersect(origin, dirs[down])
+            out[down] = t < 10.0
+        return out
