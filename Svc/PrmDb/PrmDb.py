@@ -1,0 +1,198 @@
+"""Svc.PrmDb: the parameter database, loaded from and saved to an F Prime parameter file."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from Fw.component import (CMD_BUSY, CMD_EXECUTION_ERROR, CMD_OK, CMD_VALIDATION_ERROR,
+                          PARAM_INVALID, PARAM_VALID, component_base)
+from Fw.packets import constant, type_codec
+from Svc.PrmDb.prm_file import (AtomicWriteError, PrmCrcError, PrmFileError, PrmFileFormat,
+                                PrmRecord, write_atomically)
+
+PrmDbComponentBase = component_base("Svc.PrmDb")
+
+ACTIVE, STAGING = "ACTIVE", "STAGING"
+
+
+class PrmDb(PrmDbComponentBase):
+    """Parameter database (F Prime v4 design: an active and a staging database).
+
+    At start the configured file is read into the active database (`readParamFile`); the
+    components then read their parameters through `getPrm`. `<P>_PRM_SAVE` commands update
+    the active database through `setPrm`; `PRM_SAVE_FILE` writes it back. `PRM_LOAD_FILE`
+    reads a file into the staging database and `PRM_COMMIT_STAGED` makes it active.
+
+    A file is used only if it parses completely and its CRC matches: a bit flip in a value
+    passes every structural check and only the CRC catches it, so a prefix of a damaged file
+    cannot be trusted. A failed load leaves the database as it was (empty at boot, so the
+    components fall back to their model defaults) and says why in an event.
+    """
+
+    def __init__(self, name: str, base_id: int = 0, queue_depth: int | None = None):
+        super().__init__(name, base_id, queue_depth)
+        self.file: Path | None = None
+        self.max_entries = int(constant("PrmDbNumEntries"))
+        self.format = PrmFileFormat(id_size=type_codec("FwPrmIdType").size,
+                                    max_value_size=int(constant("PrmDbMaxValueSize")))
+        self.active: dict[int, bytes] = {}
+        self.staging: dict[int, bytes] = {}
+        self.state = "IDLE"
+        self.file_read = False
+
+    def configure(self, *, file: str | Path | None = None, max_entries: int | None = None,
+                  max_value_size: int | None = None) -> None:
+        """Sets the parameter file (read at start, written by PRM_SAVE_FILE) and the limits."""
+        if file is not None:
+            self.file = Path(file)
+        if max_entries is not None:
+            if max_entries < 1:
+                raise ValueError(f"{self.name}: max_entries must be positive")
+            self.max_entries = int(max_entries)
+        if max_value_size is not None:
+            if max_value_size < 1:
+                raise ValueError(f"{self.name}: max_value_size must be positive")
+            self.format = PrmFileFormat(self.format.id_size, int(max_value_size))
+
+    # ------------------------------------------------------------------- start
+    def preamble(self) -> None:
+        """Start-up: reads the configured file unless the topology already did, so that
+        it is loaded before the components' loadParameters."""
+        if self.file is not None and not self.file_read:
+            self.readParamFile()
+
+    def readParamFile(self) -> bool:
+        """Replaces the active database with the configured file's parameters (start-up)."""
+        self.file_read = True
+        self.active.clear()
+        self.staging.clear()
+        self.state = "IDLE"
+        if self.file is None:
+            self.log_WARNING_HI_PrmFileReadError("NO_FILE", 0, 0)
+            return False
+        return self._load(self.file, self.active, ACTIVE)
+
+    def _load(self, path: Path, db: dict[int, bytes], db_name: str) -> bool:
+        try:
+            data = Path(path).read_bytes()
+        except OSError as error:
+            self.log_WARNING_HI_PrmFileReadError("OPEN", 0, error.errno or 0)
+            return False
+        try:
+            records = self.format.decode(data)
+        except PrmFileError as error:
+            self.log_WARNING_HI_PrmFileReadError(error.stage, error.record, error.error)
+            return False
+        except PrmCrcError as error:
+            self.log_WARNING_HI_PrmFileBadCrc(error.read_crc, error.computed_crc)
+            return False
+        added = updated = 0
+        for record in records:
+            status = self._put(db, record.id, record.value)
+            if status == "added":
+                added += 1
+            elif status == "updated":
+                updated += 1
+            else:
+                self.log_WARNING_HI_PrmDbFull(record.id)
+        self.log_ACTIVITY_HI_PrmFileLoadComplete(db_name, len(records), added, updated)
+        return True
+
+    def _put(self, db: dict[int, bytes], prm_id: int, value: bytes) -> str:
+        if prm_id in db:
+            db[prm_id] = value
+            return "updated"
+        if len(db) >= self.max_entries:
+            return "full"
+        db[prm_id] = value
+        return "added"
+
+    # ------------------------------------------------------------------- ports
+    def getPrm_handler(self, portNum: int, id: int, *_refs) -> tuple[str, bytes]:
+        value = self.active.get(id)
+        if value is None:
+            self.log_WARNING_LO_PrmIdNotFound(id)
+            return PARAM_INVALID, b""
+        return PARAM_VALID, value
+
+    def setPrm_handler(self, portNum: int, id: int, val: bytes) -> None:
+        if self.state != "IDLE":
+            self.log_WARNING_LO_PrmDbFileLoadInvalidAction(self.state, "SET_PARAMETER")
+            return
+        value = bytes(val)
+        if len(value) > self.format.max_value_size:
+            self.log_WARNING_HI_PrmValueTooLarge(id, len(value), self.format.max_value_size)
+            return
+        status = self._put(self.active, id, value)
+        if status == "updated":
+            self.log_ACTIVITY_HI_PrmIdUpdated(id)
+        elif status == "added":
+            self.log_ACTIVITY_HI_PrmIdAdded(id)
+        else:
+            self.log_WARNING_HI_PrmDbFull(id)
+
+    def setPrm_overflowHook(self, portNum: int, id: int, val: bytes) -> None:
+        self.log_WARNING_HI_PrmSetDropped(id)
+
+    # ---------------------------------------------------------------- commands
+    def PRM_SAVE_FILE_cmdHandler(self, opCode: int, cmdSeq: int) -> None:
+        if self.state != "IDLE":
+            self.log_WARNING_LO_PrmDbFileLoadInvalidAction(self.state, "SAVE_FILE_COMMAND")
+            self.cmdResponse_out(opCode, cmdSeq, CMD_BUSY)
+            return
+        if self.file is None:
+            self.log_WARNING_HI_PrmFileWriteError("NO_FILE", 0, 0)
+            self.cmdResponse_out(opCode, cmdSeq, CMD_EXECUTION_ERROR)
+            return
+        # Sorted by id: the same database always gives the same file.
+        records = [PrmRecord(i, v) for i, v in sorted(self.active.items())]
+        try:
+            write_atomically(self.file, self.format.encode(records))
+        except AtomicWriteError as error:
+            self.log_WARNING_HI_PrmFileWriteError(error.stage, len(records), error.errno)
+            self.cmdResponse_out(opCode, cmdSeq, CMD_EXECUTION_ERROR)
+            return
+        self.log_ACTIVITY_HI_PrmFileSaveComplete(len(records))
+        self.cmdResponse_out(opCode, cmdSeq, CMD_OK)
+
+    def PRM_LOAD_FILE_cmdHandler(self, opCode: int, cmdSeq: int, fileName: str,
+                                 merge: str) -> None:
+        if self.state != "IDLE":
+            self.log_WARNING_LO_PrmDbFileLoadInvalidAction(self.state, "LOAD_FILE_COMMAND")
+            self.cmdResponse_out(opCode, cmdSeq, CMD_BUSY)
+            return
+        if not fileName:
+            self.log_WARNING_HI_PrmFileReadError("NO_FILE", 0, 0)
+            self.cmdResponse_out(opCode, cmdSeq, CMD_VALIDATION_ERROR)
+            return
+        self.state = "LOADING_FILE_UPDATES"
+        if merge == "MERGE":
+            self.staging = dict(self.active)
+            self.log_ACTIVITY_HI_PrmDbCopyAllComplete(ACTIVE, STAGING)
+        else:
+            self.staging = {}
+        if self._load(self._resolve(fileName), self.staging, STAGING):
+            self.state = "FILE_UPDATES_STAGED"
+            self.cmdResponse_out(opCode, cmdSeq, CMD_OK)
+            return
+        self.log_WARNING_HI_PrmDbFileLoadFailed()
+        self.staging = {}
+        self.state = "IDLE"
+        self.cmdResponse_out(opCode, cmdSeq, CMD_EXECUTION_ERROR)
+
+    def PRM_COMMIT_STAGED_cmdHandler(self, opCode: int, cmdSeq: int) -> None:
+        if self.state != "FILE_UPDATES_STAGED":
+            self.log_WARNING_LO_PrmDbFileLoadInvalidAction(self.state, "COMMIT_STAGED_COMMAND")
+            self.cmdResponse_out(opCode, cmdSeq, CMD_VALIDATION_ERROR)
+            return
+        self.active, self.staging = self.staging, {}
+        self.state = "IDLE"
+        self.log_ACTIVITY_HI_PrmDbCommitComplete()
+        self.cmdResponse_out(opCode, cmdSeq, CMD_OK)
+
+    def _resolve(self, file_name: str) -> Path:
+        # Ground file names are relative to the parameter file's folder (the deployment's
+        # storage), not to wherever the process happened to start.
+        path = Path(file_name)
+        if path.is_absolute() or self.file is None:
+            return path
+        return self.file.parent / path
