@@ -40,6 +40,9 @@ module Svc {
     @ Receives command packets from the ground and from sequencers
     async input port seqCmdBuff: [CmdDispatcherSequencePorts] Fw.Com
 
+    @ A component's registrations arrive on the port number its commands go out on
+    match compCmdSend with compCmdReg
+
     command recv port CmdDisp
     command reg port CmdReg
     command resp port CmdStatus

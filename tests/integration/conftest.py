@@ -3,7 +3,7 @@
 A session fixture starts `fprime-gds -n` on loopback and the deployment process
 (`build-artifacts/Rce/bin/Rce`), then points fprime-gds's own pytest plugin (fixture
 `fprime_test_api`) at them by filling in the plugin's command-line options.
-`--fsw-framing` selects the framing (the default run uses CCSDS; a test runs the
+`--fsw-framing` (declared in the root conftest.py) selects the framing (the default run uses CCSDS; a test runs the
 suite again with the legacy fprime framing).
 """
 from __future__ import annotations
@@ -14,12 +14,6 @@ from pathlib import Path
 import pytest
 
 from Ground.session import GdsSession
-
-
-def pytest_addoption(parser):
-    parser.addoption("--fsw-framing", default="space-packet-space-data-link",
-                     choices=("space-packet-space-data-link", "fprime"),
-                     help="framing of the integration tests' ground link")
 
 
 @pytest.fixture(scope="session")
@@ -61,3 +55,10 @@ def api(fprime_test_api):
     wait_connected(fprime_test_api)
     fprime_test_api.clear_histories()
     return fprime_test_api
+
+
+def send_raw(api, packet: bytes) -> None:
+    """Sends a packet through the GDS's framing without encoding it, as `fprime-cli send-raw`
+    does (the ZMQ transport wants a length prefix)."""
+    import struct
+    api.pipeline.client_socket.send(struct.pack(">I", len(packet)) + packet)
