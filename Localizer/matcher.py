@@ -27,15 +27,22 @@ METHODS = ("census", "ncc", "mi", "dem")
 # Default weights of the appearance and DEM costs per method.  The census
 # cost is a mismatch fraction (about 0.5 for unrelated images), the DEM cost
 # an RMS residual in metres; 1.0 : 0.5 puts more weight on appearance, as the
-# paper does, and was the best of the weight sweep in the benchmark (README).
-# The baselines are plain appearance correlators (as compared in the paper's
-# Fig. 8), so their DEM weight is 0 unless given.
+# paper does, and was the best of the weight sweep on the nominal benchmark
+# set (README).  The baselines are plain appearance correlators (as compared
+# in the paper's Fig. 8), so their DEM weight is 0 unless given.
 DEFAULT_WEIGHTS = {
     "census": (1.0, 0.5),
     "ncc": (1.0, 0.0),
     "mi": (1.0, 0.0),
     "dem": (0.0, 1.0),
 }
+
+# With both suns known and far apart, shading no longer matches between the
+# images while the DEM is unaffected by light, so the census DEM weight ramps
+# from its default at a 30 deg azimuth difference to HARD_DEM_WEIGHT at 90 deg
+# (benchmark hard set, README), and the map is relit for the rover's sun.
+HARD_DEM_WEIGHT = 4.0
+RELIGHT_ABOVE_DEG = 30.0
 
 _OPTIONS = {"appearance_weight", "dem_weight", "min_overlap", "relight", "mi_bins", "workers",
             "exclusion_m", "ambiguity_threshold", "width_level", "floor_m", "width_gain"}
@@ -47,9 +54,12 @@ def match(orbital: OrbitalMap, ortho: Orthomosaic, *, prior: tuple[float, float]
 
     Options: ``appearance_weight``, ``dem_weight`` (see DEFAULT_WEIGHTS),
     ``min_overlap`` (fraction of the template that must overlap valid map
-    data, default 0.5), ``relight`` (bool: re-shade the map for the rover's
-    sun from the DEM; needs both suns), ``mi_bins`` (16), ``workers`` (FFT
-    threads, 1), and the ConfidenceModel fields.
+    data, default 0.5), ``relight`` (True/False/"auto": re-shade the map for
+    the rover's sun from the DEM; "auto" does so when both suns are known and
+    differ by more than 30 deg in azimuth), ``mi_bins`` (16), ``workers``
+    (FFT threads, 1), and the ConfidenceModel fields.  For census with both
+    suns known the default DEM weight grows with their azimuth difference
+    (HARD_DEM_WEIGHT).
     """
     t_start = time.perf_counter()
     if not isinstance(orbital, OrbitalMap):
@@ -70,8 +80,19 @@ def match(orbital: OrbitalMap, ortho: Orthomosaic, *, prior: tuple[float, float]
     if unknown:
         raise InputError(f"unknown option(s) {sorted(unknown)} for match()")
     wa, wd = DEFAULT_WEIGHTS[method]
+    daz = _sun_azimuth_difference(orbital.sun, ortho.sun)
+    if method == "census" and daz is not None:
+        ramp = min(max((daz - RELIGHT_ABOVE_DEG) / 60.0, 0.0), 1.0)
+        wd = wd + ramp * (HARD_DEM_WEIGHT - wd)
     wa = float(options.get("appearance_weight", wa))
     wd = float(options.get("dem_weight", wd))
+    relight_opt = options.get("relight", "auto")
+    if relight_opt == "auto":
+        do_relight = method != "dem" and daz is not None and daz > RELIGHT_ABOVE_DEG
+    elif isinstance(relight_opt, bool):
+        do_relight = relight_opt
+    else:
+        raise InputError(f"relight must be True, False or 'auto', got {relight_opt!r}")
     if not (math.isfinite(wa) and math.isfinite(wd) and wa >= 0 and wd >= 0 and wa + wd > 0):
         raise InputError(f"weights must be finite, non-negative and not both zero, got {wa}, {wd}")
     if method == "dem":
@@ -114,7 +135,7 @@ def match(orbital: OrbitalMap, ortho: Orthomosaic, *, prior: tuple[float, float]
                             r0 - rp - 1, c0 - rp - 1, h + 2 * rp + 2, w + 2 * rp + 2)
         if not regv.any():
             raise SearchRegionError("the search disk lies entirely in the masked area of the map")
-        if options.get("relight"):
+        if do_relight:
             reg = relight.relight_region(orbital, reg, regv, r0 - rp - 1, c0 - rp - 1, ortho.sun)
         if method == "census":
             m_codes = census.census_transform(reg, regv)[:, 1:-1, 1:-1]
@@ -174,7 +195,15 @@ def match(orbital: OrbitalMap, ortho: Orthomosaic, *, prior: tuple[float, float]
         surface_center=(float(e0 + (c0 + tx) * res), float(n0 - (r0 + ty) * res)),
         best_score=float(surface[i, j]), second_score=conf.second_score, peak_width_m=conf.width_m,
         dem_used=dem_used, easting_scale=k_east,
-        weights={"appearance": wa if app is not None else 0.0, "dem": wd if dem_used else 0.0})
+        weights={"appearance": wa if app is not None else 0.0, "dem": wd if dem_used else 0.0},
+        relit=bool(do_relight and app is not None))
+
+
+def _sun_azimuth_difference(a: tuple[float, float] | None, b: tuple[float, float] | None) -> float | None:
+    if a is None or b is None:
+        return None
+    d = abs(a[0] - b[0]) % 360.0
+    return min(d, 360.0 - d)
 
 
 def _disk(rp: int) -> np.ndarray:

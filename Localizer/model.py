@@ -195,6 +195,7 @@ class MatchResult:
     dem_used: bool = False
     easting_scale: float = 1.0
     weights: dict[str, float] = dataclasses.field(default_factory=dict)
+    relit: bool = False
 
     def to_dict(self, include_surface: bool = False) -> dict[str, Any]:
         """A JSON-ready dict (the surface only on request: it is large)."""

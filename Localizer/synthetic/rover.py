@@ -9,7 +9,8 @@ What makes it differ from the orbital map, each on purpose:
 * 3 to 5 stereo wedges, each with its own monotonic intensity change
   (exposure, camera response) and, with 3 or 4 wedges, gaps in azimuth;
 * a different sun than the orbital image, range-dependent blur, noise;
-* the rover DEM has range-dependent noise and an unknown vertical offset.
+* the rover DEM has range-dependent noise and an unknown vertical offset;
+* a small heading error and stereo scale error distort the whole mosaic.
 """
 
 from __future__ import annotations
@@ -35,6 +36,8 @@ class RoverView:
     dem_res_m: float = 1.0
     half_size_m: float = 25.0
     noise: float = 0.02
+    heading_error_deg: float = 0.25  # 1-sigma residual of SunFind attitude
+    scale_error: float = 0.004       # 1-sigma stereo range scale error (baseline calibration)
 
 
 def _world_xy(world: World, easting: float, northing: float, latitude_true_scale_deg: float
@@ -53,11 +56,16 @@ def render_rover(world: World, position: tuple[float, float], *, sun: tuple[floa
     x0, y0 = _world_xy(world, position[0], position[1], latitude_true_scale_deg)
     r = world.res_m
     half = view.half_size_m
-    # fine window (world cells) covering the orthomosaic
+    # fine samples of the orthomosaic grid (rover frame), and where they
+    # really lie in the world after the heading and scale errors
     n_fine = int(round(2 * half / r))
-    rows = y0 - half + (np.arange(n_fine) + 0.5) * r
-    cols = x0 - half + (np.arange(n_fine) + 0.5) * r
-    rr, cc = np.meshgrid(rows / r - 0.5, cols / r - 0.5, indexing="ij")
+    off = (np.arange(n_fine) + 0.5) * r - half
+    oy, ox = np.meshgrid(off, off, indexing="ij")  # south, east offsets in the rover frame
+    th = math.radians(rng.normal(0.0, view.heading_error_deg))
+    sc = 1.0 + rng.normal(0.0, view.scale_error)
+    wx = sc * (math.cos(th) * ox - math.sin(th) * oy)
+    wy = sc * (math.sin(th) * ox + math.cos(th) * oy)
+    rr, cc = (y0 + wy) / r - 0.5, (x0 + wx) / r - 0.5
     pad = 6.0  # metres of context so shadows cast from outside the window are right
     ya, yb = int((y0 - half - pad) / r), int((y0 + half + pad) / r)
     xa, xb = int((x0 - half - pad) / r), int((x0 + half + pad) / r)
@@ -80,9 +88,10 @@ def render_rover(world: World, position: tuple[float, float], *, sun: tuple[floa
         + view.mast_height_m
     angle = (zr - z_mast) / ranges[None, :]
     horizon = np.maximum.accumulate(angle, axis=1)
-    visible_polar = angle >= horizon - 1e-9
-    dxf = cols[None, :] - x0
-    dyf = rows[:, None] - y0
+    # a few centimetres of tolerance: stereo still matches ground that is only
+    # grazed by the line of sight (tops of small bumps), as real panoramas do
+    visible_polar = angle >= horizon - 0.03 / ranges[None, :]
+    dxf, dyf = wx, wy
     rng_f = np.hypot(dxf, dyf)
     az_f = np.mod(np.arctan2(dxf, -dyf), 2 * math.pi)
     ia = np.rint(az_f / (2 * math.pi) * n_az).astype(int) % n_az

@@ -155,7 +155,7 @@ def make_world(kind: str, seed: int, *, size_m: float | tuple[float, float] = 12
     track_path = None
     dem_orb = alb_orb = None
     if kind in ("rocky", "tracks"):
-        dem = 1.2 * relief + 0.02 * texture
+        dem = 0.7 * relief + 0.02 * texture
         albedo = 0.24 + 0.035 * albedo_lf + 0.01 * texture
         patches = fractal_noise(rng, shape, res_m, beta=3.0, min_wavelength_m=1.0) > 0.8
         albedo += 0.05 * patches

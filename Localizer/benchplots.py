@@ -1,0 +1,112 @@
+"""Benchmark figures in the style of the paper: Fig. 6 (error histogram),
+Fig. 7 (north/east error scatter) and Fig. 8 (score surfaces per terrain)."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+PLOT_METHODS = ("census", "ncc", "mi")
+
+
+def _save(fig: Any, path: Path) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".png", dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110, bbox_inches="tight")
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def error_histogram(records: list[dict[str, Any]], path: Path) -> None:
+    sets = list(dict.fromkeys(r["set"] for r in records))
+    fig, axes = plt.subplots(len(sets), len(PLOT_METHODS), figsize=(4 * len(PLOT_METHODS), 3 * len(sets)),
+                             squeeze=False)
+    bins = np.arange(0, 3.01, 0.1)
+    for i, s in enumerate(sets):
+        for j, m in enumerate(PLOT_METHODS):
+            rs = [r for r in records if r["set"] == s and r["method"] == m]
+            e = np.array([r["error_m"] for r in rs])
+            flagged = np.array([r["ambiguous"] for r in rs])
+            ax = axes[i, j]
+            ax.hist([np.minimum(e[~flagged], 3.0), np.minimum(e[flagged], 3.0)], bins=bins, stacked=True,
+                    label=["confident", "flagged ambiguous"], color=["tab:blue", "tab:orange"])
+            ax.set_title(f"{m}, {s} set: mean {e.mean():.2f} m" if len(e) else m)
+            ax.set_xlabel("distance from truth (m), last bin >= 3 m")
+            ax.set_ylabel("cases")
+        axes[i, 0].legend(fontsize=8)
+    fig.suptitle("Localization error (cf. paper Fig. 6)")
+    _save(fig, path)
+
+
+def error_scatter(records: list[dict[str, Any]], path: Path) -> None:
+    sets = list(dict.fromkeys(r["set"] for r in records))
+    fig, axes = plt.subplots(len(sets), len(PLOT_METHODS), figsize=(4 * len(PLOT_METHODS), 4 * len(sets)),
+                             squeeze=False)
+    t = np.linspace(0, 2 * np.pi, 200)
+    for i, s in enumerate(sets):
+        for j, m in enumerate(PLOT_METHODS):
+            rs = [r for r in records if r["set"] == s and r["method"] == m]
+            ax = axes[i, j]
+            for flag, col in ((False, "tab:blue"), (True, "tab:orange")):
+                sel = [r for r in rs if r["ambiguous"] == flag]
+                ax.scatter([np.clip(r["error_east_m"], -3, 3) for r in sel],
+                           [np.clip(r["error_north_m"], -3, 3) for r in sel], s=8, c=col,
+                           label="flagged" if flag else "confident")
+            ax.plot(np.cos(t), np.sin(t), "k--", lw=0.8)
+            ax.set_xlim(-3.2, 3.2)
+            ax.set_ylim(-3.2, 3.2)
+            ax.set_aspect("equal")
+            ax.set_title(f"{m}, {s} set")
+            ax.set_xlabel("easting error (m)")
+            ax.set_ylabel("northing error (m)")
+        axes[i, 0].legend(fontsize=8)
+    fig.suptitle("Error in the orbital frame, 1 m circle dashed, clipped at 3 m (cf. paper Fig. 7)")
+    _save(fig, path)
+
+
+def score_surfaces(path: Path, search_radius_m: float = 30.0) -> None:
+    from . import match
+    from .synthetic import make_case
+    kinds = ("rocky", "plains", "dunes")
+    fig, axes = plt.subplots(len(kinds), len(PLOT_METHODS), figsize=(4 * len(PLOT_METHODS), 4 * len(kinds)),
+                             squeeze=False)
+    for i, kind in enumerate(kinds):
+        case = make_case(kind, 3, max_sun_azimuth_diff_deg=30.0, search_radius_m=search_radius_m)
+        for j, m in enumerate(PLOT_METHODS):
+            r = match(case.orbital, case.ortho, prior=case.prior, search_radius_m=search_radius_m, method=m,
+                      dem_weight=0.0)
+            s = r.surface
+            fin = np.isfinite(s)
+            # bright = high similarity, as in the paper: rescale the cost to [0, 1]
+            lo, hi = np.nanmin(s), np.nanpercentile(s, 99)
+            sim = np.where(fin, 1 - (s - lo) / max(hi - lo, 1e-12), np.nan)
+            ext = r.search_radius_m
+            ax = axes[i, j]
+            ax.imshow(sim, cmap="inferno", extent=(-ext, ext, -ext, ext), vmin=0, vmax=1)
+            tx = case.truth[0] - r.surface_center[0]
+            ty = case.truth[1] - r.surface_center[1]
+            ax.plot(tx, ty, "c+", ms=12, mew=1.5)
+            ax.set_title(f"{kind}: {m} (appearance only)")
+            ax.set_xlabel("east offset (m)")
+            ax.set_ylabel("north offset (m)")
+    fig.suptitle("Similarity over the search disk, bright = high; + = truth (cf. paper Fig. 8)")
+    _save(fig, path)
+
+
+def all_figures(records: list[dict[str, Any]], out: Path, search_radius_m: float) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    error_histogram(records, out / "fig6_error_histogram.png")
+    error_scatter(records, out / "fig7_error_scatter.png")
+    score_surfaces(out / "fig8_score_surfaces.png", search_radius_m)
