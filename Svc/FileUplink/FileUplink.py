@@ -22,6 +22,7 @@ from Svc.FilePacket.checksum import file_checksum
 from Svc.FilePacket.packets import (CancelPacket, DataPacket, EndPacket, FilePacketError,
                                     StartPacket, decode, descriptor_of)
 from Svc.FilePacket.storage import ABSOLUTE_POLICIES, PathRejected, resolve
+from Svc.FilePacket.text import fit
 
 log = logging.getLogger("Svc.FileUplink")
 
@@ -32,15 +33,6 @@ IDLE, RECEIVING, DISCARDING = "IDLE", "RECEIVING", "DISCARDING"
 # posix_fallocate answers these when the file system cannot reserve space; the
 # transfer then goes ahead and a full disk shows up as a write error instead.
 _NO_RESERVE = {errno.EOPNOTSUPP, errno.ENOSYS, errno.EINVAL}
-
-
-def fit(text: str, size: int) -> str:
-    """`text` cut to at most `size` UTF-8 bytes on a character boundary (F Prime truncates
-    event strings; the Fw codec refuses them, so the component must not pass one too long)."""
-    data = text.encode("utf-8")
-    if len(data) <= size:
-        return text
-    return data[:size].decode("utf-8", errors="ignore")
 
 
 class Coverage:

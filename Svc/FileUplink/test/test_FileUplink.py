@@ -20,7 +20,8 @@ from Fw.packets import apid, descriptor_codec
 from Fw.tester import tester_for
 from Svc.FilePacket.checksum import checksum
 from Svc.FilePacket.packets import CancelPacket, DataPacket, EndPacket, StartPacket, encode
-from Svc.FileUplink.FileUplink import Coverage, FileUplink, fit, temp_name
+from Svc.FilePacket.text import fit
+from Svc.FileUplink.FileUplink import Coverage, FileUplink, temp_name
 
 BASE = 0x800
 GDS_GROUND_HEADER = 8  # the GDS encoder's 0x5A5A5A5A | length prefix, stripped before framing

@@ -1,0 +1,275 @@
+"""Svc.FileDownlink: sends files from the deployment's storage to the ground as file packets.
+
+SendFile/SendPartial queue a request (as F Prime's file queue does); the rate
+group's Run tick starts the next request when idle and sends at most
+`packets_per_tick` packets per tick (START, DATA..., END), so a file never floods
+the link. The command completes when its END packet is sent (OK), or fails when
+the file cannot be opened or read, or is canceled.
+"""
+from __future__ import annotations
+
+import collections
+import os
+import stat
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from Fw.component import CMD_EXECUTION_ERROR, CMD_OK, CMD_VALIDATION_ERROR, component_base
+from Fw.packets import constant
+from Svc.FilePacket.checksum import CfdpChecksum
+from Svc.FilePacket.packets import (MAX_DATA_SIZE, MAX_U32, CancelPacket, DataPacket, EndPacket,
+                                    StartPacket, encode)
+from Svc.FilePacket.storage import ABSOLUTE_POLICIES, PathRejected, resolve
+from Svc.FilePacket.text import fit
+
+FileDownlinkComponentBase = component_base("Svc.FileDownlink")
+
+DEFAULT_CHUNK_SIZE = 512       # a DATA packet of 525 bytes fits the smallest downlink frame
+DEFAULT_PACKETS_PER_TICK = 1
+DEFAULT_FILE_QUEUE_DEPTH = 10
+
+
+@dataclass
+class _Request:
+    source: str
+    destination: str
+    offset: int
+    length: int               # 0: to the end of the file
+    op_code: int
+    cmd_seq: int
+    partial: bool
+
+
+@dataclass
+class _Downlink:
+    request: _Request
+    fd: int
+    file_size: int
+    offset: int               # next byte to send
+    end: int                  # one past the last byte to send
+    sequence: int = 0         # of the next packet
+    checksum: CfdpChecksum = field(default_factory=CfdpChecksum)
+    started: bool = False     # START sent
+
+
+class FileDownlink(FileDownlinkComponentBase):
+    def __init__(self, name: str, base_id: int = 0, queue_depth: int | None = None):
+        super().__init__(name, base_id, queue_depth)
+        self.storage_root: Path | None = None
+        self.absolute_paths = "root"
+        self.chunk_size = DEFAULT_CHUNK_SIZE
+        self.packets_per_tick = DEFAULT_PACKETS_PER_TICK
+        self.file_queue_depth = DEFAULT_FILE_QUEUE_DEPTH
+        self.tick_period_us: int | None = None
+        self.queue_files: collections.deque[_Request] = collections.deque()
+        self.current: _Downlink | None = None
+        self.files_sent = 0
+        self.packets_sent = 0
+        self.warnings = 0
+        self._timer = None
+        self._started = False
+        self._name_size = constant("Svc.FileTransferNameSize")
+        self._reason_size = constant("Svc.FileTransferReasonSize")
+
+    def configure(self, *, storage_root: str | os.PathLike | None = None,
+                  absolute_paths: str = "root", chunk_size: int = DEFAULT_CHUNK_SIZE,
+                  packets_per_tick: int = DEFAULT_PACKETS_PER_TICK,
+                  file_queue_depth: int = DEFAULT_FILE_QUEUE_DEPTH,
+                  tick_period_us: int | None = None) -> None:
+        """storage_root: where source file names are resolved ("/" is the root).
+        absolute_paths: "root" or "reject" (see Svc.FilePacket.storage).
+        chunk_size: data bytes per DATA packet (1..65535).
+        packets_per_tick: packets sent per Run tick.
+        file_queue_depth: requests waiting behind the current downlink.
+        tick_period_us: if set, the component ticks itself on a virtual-time timer
+        instead of (or as well as) a rate group driving Run."""
+        if absolute_paths not in ABSOLUTE_POLICIES:
+            raise ValueError(f"absolute_paths must be one of {ABSOLUTE_POLICIES}, got {absolute_paths!r}")
+        if not 1 <= chunk_size <= MAX_DATA_SIZE:
+            raise ValueError(f"chunk_size must be 1..{MAX_DATA_SIZE}, got {chunk_size}")
+        if packets_per_tick < 1:
+            raise ValueError(f"packets_per_tick must be at least 1, got {packets_per_tick}")
+        if file_queue_depth < 1:
+            raise ValueError(f"file_queue_depth must be at least 1, got {file_queue_depth}")
+        if tick_period_us is not None and tick_period_us <= 0:
+            raise ValueError(f"tick_period_us must be positive, got {tick_period_us}")
+        self.storage_root = Path(storage_root) if storage_root is not None else None
+        self.absolute_paths = absolute_paths
+        self.chunk_size = chunk_size
+        self.packets_per_tick = packets_per_tick
+        self.file_queue_depth = file_queue_depth
+        self.tick_period_us = tick_period_us
+        if self._started:
+            self._start_timer()
+
+    def start(self, runtime) -> None:
+        super().start(runtime)
+        self._started = True
+        self._start_timer()
+
+    def _start_timer(self) -> None:
+        if self._timer is not None:
+            self._timer.cancel()
+            self._timer = None
+        if self.tick_period_us is not None:
+            # Through the port, so a self-tick is queued and ordered like a rate group's.
+            self._timer = self.runtime.every(self.tick_period_us, self.Run_handlerBase, 0, 0)
+
+    # --------------------------------------------------------------- commands
+    def SendFile_cmdHandler(self, opCode: int, cmdSeq: int, sourceFileName: str,
+                            destFileName: str) -> None:
+        self._enqueue_request(_Request(sourceFileName, destFileName, 0, 0, opCode, cmdSeq, False))
+
+    def SendPartial_cmdHandler(self, opCode: int, cmdSeq: int, sourceFileName: str,
+                               destFileName: str, startOffset: int, length: int) -> None:
+        self._enqueue_request(_Request(sourceFileName, destFileName, startOffset, length,
+                                       opCode, cmdSeq, True))
+
+    def Cancel_cmdHandler(self, opCode: int, cmdSeq: int) -> None:
+        d = self.current
+        if d is not None:
+            if d.started and self.isConnected_comOut_OutputPort(0):
+                self._send(CancelPacket(d.sequence))
+            self.log_ACTIVITY_HI_DownlinkCanceled(self._name(d.request.source),
+                                                  self._name(d.request.destination))
+            self._finish(CMD_EXECUTION_ERROR)
+        self.cmdResponse_out(opCode, cmdSeq, CMD_OK)
+
+    def _enqueue_request(self, request: _Request) -> None:
+        if not request.destination:
+            self._warn(self.log_WARNING_HI_InvalidDestination, self._name(request.source))
+            self.cmdResponse_out(request.op_code, request.cmd_seq, CMD_VALIDATION_ERROR)
+            return
+        if len(self.queue_files) >= self.file_queue_depth:
+            self._warn(self.log_WARNING_HI_DownlinkQueueFull, self._name(request.source),
+                       self.file_queue_depth)
+            self.cmdResponse_out(request.op_code, request.cmd_seq, CMD_EXECUTION_ERROR)
+            return
+        self.queue_files.append(request)
+
+    # ------------------------------------------------------------------ ticks
+    def Run_handler(self, portNum: int, context: int) -> None:
+        budget = self.packets_per_tick
+        while budget > 0:
+            if self.current is None:
+                if not self.queue_files:
+                    return
+                self._open(self.queue_files.popleft())
+                continue   # a request that fails to open costs no packet
+            if not self._send_next():
+                continue
+            budget -= 1
+
+    def _open(self, request: _Request) -> None:
+        source = self._name(request.source)
+        if self.storage_root is None:
+            return self._refuse(request, self.log_WARNING_HI_FileOpenError, source,
+                                "no storage root configured")
+        try:
+            path = resolve(self.storage_root, request.source, self.absolute_paths)
+        except PathRejected as error:
+            return self._refuse(request, self.log_WARNING_HI_FileOpenError, source,
+                                self._reason(str(error)))
+        try:
+            fd = os.open(path, os.O_RDONLY | os.O_CLOEXEC)
+        except OSError as error:
+            return self._refuse(request, self.log_WARNING_HI_FileOpenError, source,
+                                self._reason(error.strerror or str(error)))
+        try:
+            info = os.fstat(fd)
+        except OSError as error:
+            os.close(fd)
+            return self._refuse(request, self.log_WARNING_HI_FileOpenError, source,
+                                self._reason(error.strerror or str(error)))
+        reason = None
+        if not stat.S_ISREG(info.st_mode):
+            reason = "not a regular file"
+        elif info.st_size > MAX_U32:
+            reason = f"{info.st_size} bytes: larger than a START packet can declare (U32)"
+        if reason is not None:
+            os.close(fd)
+            return self._refuse(request, self.log_WARNING_HI_FileOpenError, source, reason)
+        size = info.st_size
+        start, end = request.offset, size
+        if request.partial:
+            if start >= size:
+                os.close(fd)
+                return self._refuse(request, self.log_WARNING_HI_DownlinkPartialFail, source,
+                                    self._name(request.destination), start, size,
+                                    response=CMD_VALIDATION_ERROR)
+            if request.length and start + request.length > size:
+                self._warn(self.log_WARNING_LO_DownlinkPartialWarning, start, request.length, size,
+                           source, self._name(request.destination))
+            elif request.length:
+                end = start + request.length
+        self.current = _Downlink(request, fd, size, start, end)
+        self.log_ACTIVITY_HI_SendStarted(end - start, source, self._name(request.destination))
+
+    def _refuse(self, request: _Request, event, *args, response: str = CMD_EXECUTION_ERROR) -> None:
+        self._warn(event, *args)
+        self.cmdResponse_out(request.op_code, request.cmd_seq, response)
+
+    def _send_next(self) -> bool:
+        """Sends the current downlink's next packet; False if it sent nothing (and ended)."""
+        d = self.current
+        if not self.isConnected_comOut_OutputPort(0):
+            self._warn(self.log_WARNING_HI_SendDataFail, self._name(d.request.source), d.offset)
+            self._finish(CMD_EXECUTION_ERROR)
+            return False
+        if not d.started:
+            # F Prime declares the whole file's size, even for a partial downlink.
+            self._send(StartPacket(d.sequence, d.file_size, d.request.source, d.request.destination))
+            d.started = True
+            return True
+        if d.offset < d.end:
+            want = min(self.chunk_size, d.end - d.offset)
+            try:
+                data = os.pread(d.fd, want, d.offset)
+                if len(data) != want:
+                    raise OSError(f"file ends at {d.offset + len(data)} bytes, "
+                                  f"{d.file_size} when the downlink started")
+            except OSError as error:
+                self._warn(self.log_WARNING_HI_FileReadError, self._name(d.request.source),
+                           self._reason(error.strerror or str(error)))
+                # Tell the ground to drop what it has; the command fails.
+                self._send(CancelPacket(d.sequence))
+                self._finish(CMD_EXECUTION_ERROR)
+                return True
+            d.checksum.update(data, d.offset)
+            self._send(DataPacket(d.sequence, d.offset, data))
+            d.offset += len(data)
+            return True
+        self._send(EndPacket(d.sequence, d.checksum.value))
+        self.files_sent += 1
+        self.log_ACTIVITY_HI_FileSent(self._name(d.request.source), self._name(d.request.destination))
+        self.tlmWrite_FilesSent(self.files_sent)
+        self._finish(CMD_OK)
+        return True
+
+    def _send(self, packet) -> None:
+        self.comOut_out(0, encode(packet), 0)
+        if self.current is not None:
+            self.current.sequence += 1
+        self.packets_sent += 1
+        self.tlmWrite_PacketsSent(self.packets_sent)
+
+    def _finish(self, response: str) -> None:
+        d = self.current
+        self.current = None
+        try:
+            os.close(d.fd)
+        except OSError:
+            pass
+        self.cmdResponse_out(d.request.op_code, d.request.cmd_seq, response)
+
+    # ---------------------------------------------------------------- helpers
+    def _warn(self, log_event, *args) -> None:
+        log_event(*args)
+        self.warnings += 1
+        self.tlmWrite_Warnings(self.warnings)
+
+    def _name(self, text: str) -> str:
+        return fit(text, self._name_size)
+
+    def _reason(self, text: str) -> str:
+        return fit(text, self._reason_size)
