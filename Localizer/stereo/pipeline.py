@@ -137,8 +137,14 @@ def point_cloud_from_panorama(panorama: Panorama, options: PipelineOptions | Non
 def _body_mask(rect: Rectifier, r_rover_cam: np.ndarray, c_rover: np.ndarray, margin_m: float) -> np.ndarray:
     """Rectified left pixels whose rays hit the (dilated) rover body model."""
     body = RoverBody().dilated(margin_m)
-    rays = rect.rect_rays.reshape(-1, 3).astype(np.float64) @ (r_rover_cam @ rect.R1.T).T
-    return body.ray_mask(c_rover, rays).reshape(rect.rect_rays.shape[:2])
+    # The body is large and smooth in the image: test every 4th ray, then grow the coarse mask back.
+    step = 4
+    sub = rect.rect_rays[::step, ::step]
+    rays = sub.reshape(-1, 3).astype(np.float64) @ (r_rover_cam @ rect.R1.T).T
+    coarse = body.ray_mask(c_rover, rays).reshape(sub.shape[:2]).astype(np.uint8)
+    coarse = cv2.dilate(coarse, np.ones((3, 3), np.uint8))
+    h, w = rect.rect_rays.shape[:2]
+    return cv2.resize(coarse, (sub.shape[1] * step, sub.shape[0] * step), interpolation=cv2.INTER_NEAREST)[:h, :w] > 0
 
 
 def _keep(xyz: np.ndarray, r_site_rover: np.ndarray, opts: PipelineOptions) -> np.ndarray:
