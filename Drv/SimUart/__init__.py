@@ -1,0 +1,1 @@
+"""Drv.SimUart: simulated UART component, its frame format and the serial link model."""
