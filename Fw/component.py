@@ -198,7 +198,7 @@ class ComponentBase:
     def _cmd_in(self, num: int, op_code: int, cmd_seq: int, args: bytes) -> None:
         command = self.SPEC.commands.get(op_code - self.base_id)
         if command is None:
-            self.cmdResponse_out(op_code, cmd_seq, CMD_INVALID_OPCODE)
+            self.unhandledCommand(op_code, cmd_seq, bytes(args))
             return
         if command.kind == "async":
             self._enqueue(command, ("cmd", command, op_code, cmd_seq, bytes(args)))
@@ -228,6 +228,10 @@ class ComponentBase:
         args = serialize_args(command.args, values, command.name)
         self._cmd_in(0, op_code, cmd_seq, args)
 
+    def unhandledCommand(self, opCode: int, cmdSeq: int, args: bytes) -> None:
+        """An opcode this component does not define arrived. A relay (hub) overrides this."""
+        self.cmdResponse_out(opCode, cmdSeq, CMD_INVALID_OPCODE)
+
     def cmdResponse_out(self, opCode: int, cmdSeq: int, response: str) -> None:
         port = self.SPEC.special_port("cmd_resp")
         self._call_out(port.name, 0, opCode, cmdSeq, response)
@@ -236,8 +240,12 @@ class ComponentBase:
         port = self.SPEC.special_port("cmd_reg")
         if port is None:
             return
-        for opcode in self.SPEC.commands:
-            self._call_out(port.name, 0, self.base_id + opcode)
+        for opcode in self.registeredOpcodes():
+            self._call_out(port.name, 0, opcode)
+
+    def registeredOpcodes(self) -> list[int]:
+        """The global opcodes regCommands registers (a relay adds the remote deployment's)."""
+        return [self.base_id + opcode for opcode in self.SPEC.commands]
 
     def opcode(self, name: str) -> int:
         """The global opcode of one of this component's commands."""

@@ -8,6 +8,11 @@ module Drv {
     @ Bytes received from the server
     output port $recv: Drv.ByteData
 
+    command recv port cmdIn
+    command reg port cmdRegOut
+    command resp port cmdResponseOut
+    param get port prmGetOut
+    param set port prmSetOut
     event port Log
     text event port LogText
     time get port Time
@@ -35,6 +40,14 @@ module Drv {
     event SendBufferOverflow(
       discarded: U32 @< Bytes discarded
     ) severity warning low id 3 format "Ground link down: discarded {} bytes" throttle 5
+
+    @ Wait between connection attempts (and after a lost link), in milliseconds
+    param RECONNECT_INTERVAL_MS: U32 default 200
+
+    @ The reconnection interval changed
+    event ReconnectIntervalSet(
+      interval: U32 @< Milliseconds
+    ) severity activity low id 4 format "Reconnection interval set to {} ms"
 
     @ Bytes sent to the server
     telemetry BytesSent: U64 id 0

@@ -34,11 +34,22 @@ class TcpClient(TcpClientComponentBase):
         self.connected = threading.Event()
 
     def configure(self, address: str = "127.0.0.1", port: int = 0,
-                  reconnect_interval_s: float = 0.2) -> None:
+                  reconnect_interval_s: float | None = None) -> None:
+        """The server to connect to; reconnect_interval_s overrides the parameter (tests)."""
         if not ipaddress.ip_address(address).is_loopback:
             raise ValueError(f"TcpClient: {address} is not a loopback address")
         self.address, self.port = address, int(port)
-        self.reconnect_interval_s = reconnect_interval_s
+        if reconnect_interval_s is not None:
+            self.reconnect_interval_s = reconnect_interval_s
+            self._interval_fixed = True
+
+    def parameterUpdated(self, id: int) -> None:
+        # Read from the reader thread between attempts: a float assignment is atomic.
+        value, _ = self.paramGet_RECONNECT_INTERVAL_MS()
+        if not getattr(self, "_interval_fixed", False):
+            self.reconnect_interval_s = value / 1000.0
+        if self.runtime is not None:
+            self.log_ACTIVITY_LO_ReconnectIntervalSet(value)
 
     # ------------------------------------------------------------- lifecycle
     def start(self, runtime) -> None:

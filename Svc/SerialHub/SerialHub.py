@@ -1,0 +1,170 @@
+"""Svc.SerialHub: F Prime's hub pattern over a byte link with back-pressure.
+
+On the commanding side (the RCE) the hub registers the other deployment's opcodes with the
+local dispatcher, so ground commands for the HBS are dispatched to the hub, relayed, and
+completed when the HBS's dispatcher answers. On the other side (the HBS) relayed commands go
+into the local dispatcher and its responses go back. Events, telemetry and file packets cross
+in both directions unchanged: their ids are the sending deployment's, disjoint from ours.
+"""
+from __future__ import annotations
+
+import collections
+
+import fpp
+
+from Fw.component import CMD_EXECUTION_ERROR, component_base
+from Fw.model import project_model
+from Fw.packets import build_command
+from Fw.runtime import US_PER_S
+from Fw.topology import implementation_class, topology_symbol
+from Fw.types import SerializationError
+from Svc.Framing import FprimeDeframer, FprimeFramer
+from Svc.SerialHub import protocol
+from Svc.SerialHub.protocol import COMMAND, PACKET, RESPONSE, Message
+
+SerialHubComponentBase = component_base("Svc.SerialHub")
+
+DEFAULT_BACKLOG_LIMIT = 4 << 20
+DEFAULT_COMMAND_TIMEOUT_S = 60
+
+
+def remote_opcodes(deployment: str) -> list[int]:
+    """Every opcode of a deployment's topology, from the FPP model."""
+    model = project_model()
+    topology = model.analysis.topology_map[topology_symbol(model, deployment)]
+    opcodes = []
+    for inst in topology.instance_map:
+        if isinstance(inst, fpp.InterfaceInstance.Component):
+            spec = implementation_class(model, inst.component_symbol).SPEC
+            opcodes.extend(inst.base_id + op for op in spec.commands)
+    return sorted(opcodes)
+
+
+class SerialHub(SerialHubComponentBase):
+    def __init__(self, name: str, base_id: int = 0, queue_depth: int | None = None):
+        super().__init__(name, base_id, queue_depth)
+        self.remote: str | None = None
+        self.backlog_limit = DEFAULT_BACKLOG_LIMIT
+        self.command_timeout_us = DEFAULT_COMMAND_TIMEOUT_S * US_PER_S
+        self._framer = FprimeFramer()
+        self._deframer = FprimeDeframer(on_problem=self._link_problem)
+        self._backlog: collections.deque[bytes] = collections.deque()
+        self._backlog_bytes = 0
+        self._waiting_ready = False
+        self._relayed: dict[int, tuple[int, int]] = {}  # cmdSeq -> (opcode, time sent in us)
+        self.sent = 0
+        self.received = 0
+        self.relayed_count = 0
+
+    def configure(self, *, remote: str | None = None, backlog_limit: int | None = None,
+                  command_timeout_s: float | None = None) -> None:
+        """remote: the deployment whose commands this hub relays (the commanding side only)."""
+        self.remote = remote
+        if backlog_limit is not None:
+            if backlog_limit < 1:
+                raise ValueError(f"{self.name}: backlog_limit must be positive")
+            self.backlog_limit = int(backlog_limit)
+        if command_timeout_s is not None:
+            if command_timeout_s <= 0:
+                raise ValueError(f"{self.name}: command_timeout_s must be positive")
+            self.command_timeout_us = int(command_timeout_s * US_PER_S)
+
+    def registeredOpcodes(self) -> list[int]:
+        return remote_opcodes(self.remote) if self.remote else []
+
+    # ------------------------------------------------------------ sending
+    def _send(self, message: Message) -> None:
+        data = self._framer.frame(protocol.encode(message))
+        if self._backlog_bytes + len(data) > self.backlog_limit:
+            self.log_WARNING_HI_BacklogOverflow(len(data), self._backlog_bytes)
+            return
+        self._backlog.append(data)
+        self._backlog_bytes += len(data)
+        self._drain()
+
+    def _drain(self) -> None:
+        while self._backlog and not self._waiting_ready:
+            data = self._backlog[0]
+            status = self.uartSend_out(0, data)
+            if status == "SEND_RETRY":
+                self._waiting_ready = True
+                break
+            self._backlog.popleft()
+            self._backlog_bytes -= len(data)
+            if status == "SEND_ERROR":
+                self.log_WARNING_HI_SendError(len(data))
+                continue
+            self.sent += 1
+        self.tlmWrite_MessagesSent(self.sent)
+        self.tlmWrite_Backlog(self._backlog_bytes)
+
+    def uartReady_handler(self, portNum: int) -> None:
+        self._waiting_ready = False
+        self._drain()
+
+    def packetIn_handler(self, portNum: int, data: bytes, context: int) -> None:
+        self._send(Message(PACKET, payload=bytes(data), port=portNum))
+
+    # ---------------------------------------------------- relaying commands
+    def unhandledCommand(self, opCode: int, cmdSeq: int, args: bytes) -> None:
+        if self.remote is None:
+            super().unhandledCommand(opCode, cmdSeq, args)
+            return
+        self._relayed[cmdSeq] = (opCode, self.runtime.now_us if self.runtime else 0)
+        self.relayed_count += 1
+        self.tlmWrite_CommandsRelayed(self.relayed_count)
+        self._send(Message(COMMAND, opCode, cmdSeq, args))
+
+    def cmdStatusIn_handler(self, portNum: int, opCode: int, cmdSeq: int, response: str) -> None:
+        # The local dispatcher answers a relayed command: cmdSeq is the context we gave it,
+        # the commanding side's own sequence number.
+        self._send(Message(RESPONSE, opCode, cmdSeq, response=response))
+
+    def run_handler(self, portNum: int, context: int) -> None:
+        if not self._relayed or self.runtime is None:
+            return
+        now = self.runtime.now_us
+        for cmd_seq, (opcode, sent) in list(self._relayed.items()):
+            if now - sent >= self.command_timeout_us:
+                del self._relayed[cmd_seq]
+                self.log_WARNING_HI_RemoteCommandTimeout(opcode, self.command_timeout_us // US_PER_S)
+                self.cmdResponse_out(opcode, cmd_seq, CMD_EXECUTION_ERROR)
+
+    # ------------------------------------------------------------ receiving
+    def uartRecv_handler(self, portNum: int, data: bytes) -> None:
+        for raw in self._deframer.feed(bytes(data)):
+            try:
+                message = protocol.decode(raw)
+            except SerializationError as error:
+                self.log_WARNING_LO_MessageDropped(str(error)[:128])
+                continue
+            self.received += 1
+            self._deliver(message)
+        self.tlmWrite_MessagesReceived(self.received)
+
+    def _deliver(self, message: Message) -> None:
+        if message.kind == PACKET:
+            if message.port >= self.getNum_packetOut_OutputPorts() or \
+                    not self.isConnected_packetOut_OutputPort(message.port):
+                self.log_WARNING_LO_MessageDropped(f"no packet route {message.port}")
+                return
+            self.packetOut_out(message.port, message.payload, 0)
+        elif message.kind == COMMAND:
+            if not self.isConnected_cmdOut_OutputPort(0):
+                self.log_WARNING_LO_MessageDropped("relayed command with no local dispatcher")
+                return
+            self.cmdOut_out(0, build_command(message.opcode, message.payload), message.cmd_seq)
+        else:
+            pending = self._relayed.pop(message.cmd_seq, None)
+            if pending is None:
+                self.log_WARNING_LO_MessageDropped(
+                    f"response to unknown relayed command 0x{message.opcode:x}")
+                return
+            self.cmdResponse_out(message.opcode, message.cmd_seq, message.response)
+
+    def uartLost_handler(self, portNum: int, offset: int, size: int) -> None:
+        self.log_WARNING_HI_LinkDataLost(size)
+
+    def _link_problem(self, problem) -> None:
+        if str(problem.reason) != "garbage" or problem.discarded:
+            self.log_WARNING_LO_MessageDropped(f"{problem.reason}: {problem.detail}"[:128])
