@@ -78,7 +78,8 @@ def test_slip_events_are_throttled_and_reopen():
         t.invoke_to_CycleIn(0, 0)  # always one cycle behind: every cycle slips
         t.dispatchOne()
     t.assert_events_RateGroupCycleSlip_size(OVERRUN_THROTTLE)
-    assert [e.args[0] for e in t.events_named("RateGroupCycleSlip")] == list(range(OVERRUN_THROTTLE))
+    cycles = [e.args[0] for e in t.events_named("RateGroupCycleSlip")]
+    assert cycles == list(range(OVERRUN_THROTTLE))
     assert t.tlm_named("RgCycleSlips")[-1].value == OVERRUN_THROTTLE + 3
     t.dispatchOne()  # a good cycle reopens the throttle by one
     t.invoke_to_CycleIn(0, 0)
