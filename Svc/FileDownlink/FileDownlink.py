@@ -84,7 +84,8 @@ class FileDownlink(FileDownlinkComponentBase):
         tick_period_us: if set, the component ticks itself on a virtual-time timer
         instead of (or as well as) a rate group driving Run."""
         if absolute_paths not in ABSOLUTE_POLICIES:
-            raise ValueError(f"absolute_paths must be one of {ABSOLUTE_POLICIES}, got {absolute_paths!r}")
+            raise ValueError(
+                f"absolute_paths must be one of {ABSOLUTE_POLICIES}, got {absolute_paths!r}")
         if not 1 <= chunk_size <= MAX_DATA_SIZE:
             raise ValueError(f"chunk_size must be 1..{MAX_DATA_SIZE}, got {chunk_size}")
         if packets_per_tick < 1:
@@ -205,7 +206,8 @@ class FileDownlink(FileDownlinkComponentBase):
         self.current = _Downlink(request, fd, size, start, end)
         self.log_ACTIVITY_HI_SendStarted(end - start, source, self._name(request.destination))
 
-    def _refuse(self, request: _Request, event, *args, response: str = CMD_EXECUTION_ERROR) -> None:
+    def _refuse(self, request: _Request, event, *args,
+                response: str = CMD_EXECUTION_ERROR) -> None:
         self._warn(event, *args)
         self.cmdResponse_out(request.op_code, request.cmd_seq, response)
 
@@ -218,7 +220,8 @@ class FileDownlink(FileDownlinkComponentBase):
             return False
         if not d.started:
             # F Prime declares the whole file's size, even for a partial downlink.
-            self._send(StartPacket(d.sequence, d.file_size, d.request.source, d.request.destination))
+            self._send(StartPacket(d.sequence, d.file_size, d.request.source,
+                                   d.request.destination))
             d.started = True
             return True
         if d.offset < d.end:
@@ -241,7 +244,8 @@ class FileDownlink(FileDownlinkComponentBase):
             return True
         self._send(EndPacket(d.sequence, d.checksum.value))
         self.files_sent += 1
-        self.log_ACTIVITY_HI_FileSent(self._name(d.request.source), self._name(d.request.destination))
+        self.log_ACTIVITY_HI_FileSent(self._name(d.request.source),
+                                      self._name(d.request.destination))
         self.tlmWrite_FilesSent(self.files_sent)
         self._finish(CMD_OK)
         return True

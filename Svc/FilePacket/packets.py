@@ -126,7 +126,8 @@ def encode(packet: FilePacket) -> bytes:
     elif isinstance(packet, DataPacket):
         if len(packet.data) > MAX_DATA_SIZE:
             raise FilePacketError(f"DATA of {len(packet.data)} bytes exceeds {MAX_DATA_SIZE}")
-        body += _DATA.pack(_u32(packet.offset, "byte offset"), len(packet.data)) + bytes(packet.data)
+        body += _DATA.pack(_u32(packet.offset, "byte offset"), len(packet.data))
+        body += bytes(packet.data)
     elif isinstance(packet, EndPacket):
         body += _END.pack(_u32(packet.checksum, "checksum"))
     elif not isinstance(packet, CancelPacket):

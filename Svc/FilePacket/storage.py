@@ -35,7 +35,8 @@ def resolve(root: Path, name: str, absolute: str = "root") -> Path:
         raise PathRejected("file name holds a NUL byte")
     if name.startswith("/"):
         if absolute == "reject":
-            raise PathRejected("absolute path (only names relative to the storage root are accepted)")
+            raise PathRejected(
+                "absolute path (only names relative to the storage root are accepted)")
         name = name.lstrip("/")
     if name.endswith("/"):
         raise PathRejected("names a directory")

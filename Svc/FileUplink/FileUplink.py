@@ -100,7 +100,8 @@ class FileUplink(FileUplinkComponentBase):
         """storage_root: the directory uplinked files are stored under (created if missing).
         absolute_paths: "root" maps "/a/b" to <storage_root>/a/b; "reject" refuses it."""
         if absolute_paths not in ABSOLUTE_POLICIES:
-            raise ValueError(f"absolute_paths must be one of {ABSOLUTE_POLICIES}, got {absolute_paths!r}")
+            raise ValueError(
+                f"absolute_paths must be one of {ABSOLUTE_POLICIES}, got {absolute_paths!r}")
         root = Path(storage_root)
         root.mkdir(parents=True, exist_ok=True)
         self.storage_root = root
@@ -196,8 +197,9 @@ class FileUplink(FileUplinkComponentBase):
         try:
             self._write_at(t.fd, packet.data, packet.offset)
         except OSError as error:
+            doing = f"writing {len(packet.data)} bytes at {packet.offset}"
             self._warn(self.log_WARNING_HI_FileWriteError, self._name(t.name),
-                       self._os_reason(error, f"writing {len(packet.data)} bytes at {packet.offset}"))
+                       self._os_reason(error, doing))
             self._abort()
             self.mode = DISCARDING
             return
@@ -234,7 +236,8 @@ class FileUplink(FileUplinkComponentBase):
             t.fd = -1
             os.replace(t.temp, t.path)
         except OSError as error:
-            self._warn(self.log_WARNING_HI_FileWriteError, name, self._os_reason(error, "renaming"))
+            self._warn(self.log_WARNING_HI_FileWriteError, name,
+                       self._os_reason(error, "renaming"))
             self._abort()
             return
         self.transfer = None

@@ -2,7 +2,6 @@
 and downlinker (fprime_gds.common.files.downlinker), which store files as a live GDS does."""
 from __future__ import annotations
 
-import math
 import os
 import random
 
@@ -210,7 +209,8 @@ def test_send_partial_keeps_file_offsets_as_f_prime_does(t, storage, gds):
     run_until_idle(t)
     packets = [decode(w) for w in sent(t)]
     assert packets[0].size == 3000
-    assert [(p.offset, len(p.data)) for p in packets[1:-1]] == [(1000, 512), (1512, 512), (2024, 176)]
+    assert [(p.offset, len(p.data)) for p in packets[1:-1]] == \
+        [(1000, 512), (1512, 512), (2024, 176)]
     gds_sum = CFDPChecksum()
     gds_sum.update(data[1000:2200], 1000)
     assert packets[-1].checksum == gds_sum.value
@@ -323,7 +323,8 @@ def test_file_too_large_for_a_start_packet(t, storage):
         f.truncate(2**32)   # sparse: no space used
     command(t, "SendFile", 1, "huge.bin", "huge.bin")
     run_ticks(t)
-    t.assert_events_FileOpenError(0, "huge.bin", "4294967296 bytes: larger than a START packet can declare (U32)")
+    t.assert_events_FileOpenError(
+        0, "huge.bin", "4294967296 bytes: larger than a START packet can declare (U32)")
     t.assert_cmd_response(0, t.opcode("SendFile"), 1, "EXECUTION_ERROR")
 
 
@@ -344,7 +345,8 @@ def test_file_truncated_during_downlink(t, storage):
     run_ticks(t, 2)
     os.truncate(path, 800)
     run_until_idle(t)
-    t.assert_events_FileReadError(0, "shrinks.bin", "file ends at 800 bytes, 3000 when the downlink started")
+    t.assert_events_FileReadError(
+        0, "shrinks.bin", "file ends at 800 bytes, 3000 when the downlink started")
     assert isinstance(decode(sent(t)[-1]), CancelPacket)
     t.assert_cmd_response(0, t.opcode("SendFile"), 1, "EXECUTION_ERROR")
     t.assert_events_FileSent_size(0)

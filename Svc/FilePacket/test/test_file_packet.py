@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from fprime_gds.common.data_types.file_data import (
-    CancelPacketData, DataPacketData, EndPacketData, FilePacketType, StartPacketData)
+    CancelPacketData, DataPacketData, EndPacketData, StartPacketData)
 from fprime_gds.common.decoders.file_decoder import FileDecoder
 from fprime_gds.common.encoders.file_encoder import FileEncoder
 from fprime_gds.common.files.helpers import CFDPChecksum
@@ -17,6 +17,7 @@ from Svc.FilePacket.checksum import CfdpChecksum, checksum, file_checksum
 from Svc.FilePacket.packets import (CancelPacket, DataPacket, EndPacket, FilePacketError,
                                     StartPacket, decode, encode)
 from Svc.FilePacket.storage import PathRejected, resolve
+from Svc.FilePacket.text import fit
 
 # The GDS encoder prefixes its own 8-byte ground header (0x5A5A5A5A | length); its uplinker
 # strips it (`[8:]`) before the packet is framed, and so do these tests.
@@ -38,7 +39,8 @@ def gds_decode(data: bytes):
 
 
 GDS_CASES = [
-    (StartPacketData(0, 1234, "/tmp/up/a.bin", "/seq/a.bin"), StartPacket(0, 1234, "/tmp/up/a.bin", "/seq/a.bin")),
+    (StartPacketData(0, 1234, "/tmp/up/a.bin", "/seq/a.bin"),
+     StartPacket(0, 1234, "/tmp/up/a.bin", "/seq/a.bin")),
     (StartPacketData(0, 0, "", "x"), StartPacket(0, 0, "", "x")),
     (DataPacketData(7, 0x01020304, b"\x00\xffabc"), DataPacket(7, 0x01020304, b"\x00\xffabc")),
     (DataPacketData(1, 0, b""), DataPacket(1, 0, b"")),
@@ -106,7 +108,8 @@ def test_malformed_packets_are_rejected_with_a_reason(body, reason):
 
 
 def test_other_descriptors_are_not_file_packets():
-    wire = descriptor_codec().serialize(apid("FW_PACKET_COMMAND")) + encode(CancelPacket(0))[DESCRIPTOR_SIZE:]
+    body = encode(CancelPacket(0))[DESCRIPTOR_SIZE:]
+    wire = descriptor_codec().serialize(apid("FW_PACKET_COMMAND")) + body
     with pytest.raises(FilePacketError, match="not FW_PACKET_FILE"):
         decode(wire)
     with pytest.raises(FilePacketError):
@@ -169,14 +172,16 @@ def test_file_checksum_reads_the_disk(tmp_path):
 
 # ------------------------------------------------------------------------------- storage
 @pytest.mark.parametrize("name,expected", [
-    ("a.bin", "a.bin"), ("/a.bin", "a.bin"), ("//seq/./x/../a.bin", "seq/a.bin"), ("d/e/f", "d/e/f")])
+    ("a.bin", "a.bin"), ("/a.bin", "a.bin"), ("//seq/./x/../a.bin", "seq/a.bin"),
+    ("d/e/f", "d/e/f")])
 def test_names_resolve_inside_the_root(tmp_path, name, expected):
     assert resolve(tmp_path, name) == tmp_path.resolve() / expected
 
 
 @pytest.mark.parametrize("name,reason", [
-    ("", "empty"), ("a\0b", "NUL"), ("..", "escapes"), ("../x", "escapes"), ("a/../../x", "escapes"),
-    ("/../etc/passwd", "escapes"), ("/", "root itself"), (".", "root itself"), ("dir/", "directory"),
+    ("", "empty"), ("a\0b", "NUL"), ("..", "escapes"), ("../x", "escapes"),
+    ("a/../../x", "escapes"), ("/../etc/passwd", "escapes"), ("/", "root itself"),
+    (".", "root itself"), ("dir/", "directory"),
     ("link/x", "symbolic link")])
 def test_names_outside_the_root_are_rejected(tmp_path, name, reason):
     os.symlink("/", tmp_path / "link")
@@ -190,3 +195,9 @@ def test_absolute_names_can_be_refused(tmp_path):
     assert resolve(tmp_path, "a.bin", absolute="reject") == tmp_path.resolve() / "a.bin"
     with pytest.raises(ValueError):
         resolve(tmp_path, "a", absolute="chroot")
+
+
+def test_fit_cuts_event_strings_on_character_boundaries():
+    assert fit("abc", 5) == "abc"
+    assert fit("ééé", 5) == "éé"
+    assert len(fit("x" * 300, 255)) == 255

@@ -5,8 +5,6 @@ import errno
 import os
 import queue
 import random
-import shutil
-import threading
 
 import pytest
 from fprime_gds.common.data_types.file_data import (
@@ -17,10 +15,10 @@ from fprime_gds.common.files.uplinker import FileUplinker
 from fprime_gds.common.handlers import DataHandler
 
 from Fw.packets import apid, descriptor_codec
+from Fw.runtime import Runtime
 from Fw.tester import tester_for
 from Svc.FilePacket.checksum import checksum
-from Svc.FilePacket.packets import CancelPacket, DataPacket, EndPacket, StartPacket, encode
-from Svc.FilePacket.text import fit
+from Svc.FilePacket.packets import DataPacket, EndPacket, StartPacket, encode
 from Svc.FileUplink.FileUplink import Coverage, FileUplink, temp_name
 
 BASE = 0x800
@@ -351,7 +349,8 @@ def test_disk_full_while_writing(t, storage):
 
     t.component._write_at = full_disk
     send(t, *wires)
-    t.assert_events_FileWriteError(0, "full.bin", "writing 256 bytes at 256: No space left on device")
+    t.assert_events_FileWriteError(0, "full.bin",
+                                   "writing 256 bytes at 256: No space left on device")
     t.assert_events_size(1)   # the rest of the file is dropped quietly
     assert leftovers(storage) == []
     # The next file goes through.
@@ -366,7 +365,8 @@ def test_disk_full_at_start(t, storage):
 
     t.component._reserve = no_space
     send(t, *gds_packets(b"x" * 5000, "big.bin"))
-    t.assert_events_FileWriteError(0, "big.bin", "cannot reserve 5000 bytes: No space left on device")
+    t.assert_events_FileWriteError(0, "big.bin",
+                                   "cannot reserve 5000 bytes: No space left on device")
     t.assert_events_size(1)
     assert leftovers(storage) == []
 
@@ -407,7 +407,8 @@ def test_unconfigured_component_stores_nothing(tmp_path):
 def test_data_beyond_the_declared_size(t, storage):
     wires = gds_packets(b"A" * 300, "b.bin")
     send(t, wires[0], gds_wire(DataPacketData(1, 0, b"A" * 256)),
-         gds_wire(DataPacketData(2, 256, b"A" * 60)), gds_wire(EndPacketData(3, checksum(b"A" * 316))))
+         gds_wire(DataPacketData(2, 256, b"A" * 60)),
+         gds_wire(EndPacketData(3, checksum(b"A" * 316))))
     t.assert_events_PacketOutOfBounds(0, 2, "b.bin", 256, 60)
     t.assert_events_FileSizeMismatch(0, "b.bin", 300, 256)
     assert leftovers(storage) == []
@@ -433,7 +434,8 @@ def test_start_while_receiving_interrupts_the_first_file(t, storage):
 @pytest.mark.parametrize("wire,reason", [
     (b"\x00", "packet descriptor"),
     (descriptor_codec().serialize(apid("FW_PACKET_FILE")) + b"\x01\x00", "ends inside its header"),
-    (descriptor_codec().serialize(apid("FW_PACKET_FILE")) + b"\x07\x00\x00\x00\x00", "unknown file packet type 7"),
+    (descriptor_codec().serialize(apid("FW_PACKET_FILE")) + b"\x07\x00\x00\x00\x00",
+     "unknown file packet type 7"),
 ])
 def test_undecodable_packets(t, wire, reason):
     send(t, wire)
@@ -478,12 +480,6 @@ def test_coverage_merges_ranges():
     assert c.total == 32
 
 
-def test_fit_cuts_on_character_boundaries():
-    assert fit("abc", 5) == "abc"
-    assert fit("ééé", 5) == "éé"
-    assert len(fit("x" * 300, 255)) == 255
-
-
 def test_temporary_file_that_cannot_be_created(t, storage):
     final = storage / "t.bin"
     storage.mkdir(parents=True, exist_ok=True)
@@ -496,7 +492,6 @@ def test_temporary_file_that_cannot_be_created(t, storage):
 def test_active_thread_takes_a_burst_larger_than_its_queue_without_loss(storage):
     """The link may hand over many packets before the component's thread runs: the ports
     are `block`, so a full queue holds the sender's packets back instead of dropping them."""
-    from Fw.runtime import Runtime
     runtime = Runtime()
     component = FileUplink("fileUplink", BASE, queue_depth=4)
     component.configure(storage_root=storage)
