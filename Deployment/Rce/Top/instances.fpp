@@ -4,7 +4,21 @@ module Rce {
 
   instance cmdDisp: Svc.CmdDispatcher base id 0x0100 queue size 64
 
-  instance eventManager: Svc.EventManager base id 0x0200 queue size 128
+  instance eventManager: Svc.EventManager base id 0x0200 queue size 256
+
+  instance tlmChan: Svc.TlmChan base id 0x0300 queue size 16
+
+  instance prmDb: Svc.PrmDb base id 0x0400 queue size 32
+
+  instance simTime: Svc.SimTime base id 0x0500
+
+  instance rateGroupDriver: Svc.RateGroupDriver base id 0x0600
+
+  @ 10 Hz
+  instance rateGroup1: Svc.ActiveRateGroup base id 0x0700 queue size 8
+
+  @ 1 Hz
+  instance rateGroup2: Svc.ActiveRateGroup base id 0x0800 queue size 8
 
   instance framer: Svc.Framer base id 0x0900
 
@@ -13,4 +27,10 @@ module Rce {
   instance router: Svc.FprimeRouter base id 0x0B00
 
   instance comDriver: Drv.TcpClient base id 0x0C00
+
+  instance fileUplink: Svc.FileUplink base id 0x0D00 queue size 256
+
+  instance fileDownlink: Svc.FileDownlink base id 0x0E00 queue size 16
+
+  instance textLogger: Svc.PassiveConsoleTextLogger base id 0x0F00
 }

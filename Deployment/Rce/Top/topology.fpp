@@ -5,24 +5,49 @@ module Rce {
 
     instance cmdDisp
     instance eventManager
+    instance tlmChan
+    instance prmDb
+    instance simTime
+    instance rateGroupDriver
+    instance rateGroup1
+    instance rateGroup2
     instance framer
     instance deframer
     instance router
     instance comDriver
+    instance fileUplink
+    instance fileDownlink
+    instance textLogger
 
     command connections instance cmdDisp
     event connections instance eventManager
+    telemetry connections instance tlmChan
+    param connections instance prmDb
+    time connections instance simTime
+    text event connections instance textLogger
 
-    @ Ground uplink: TCP -> deframer -> router -> command dispatcher
+    @ The base tick drives the 10 Hz and 1 Hz rate groups
+    connections RateGroups {
+      rateGroupDriver.CycleOut[0] -> rateGroup1.CycleIn
+      rateGroupDriver.CycleOut[1] -> rateGroup2.CycleIn
+      rateGroup1.RateGroupMemberOut[0] -> tlmChan.Run
+      rateGroup1.RateGroupMemberOut[1] -> fileDownlink.Run
+      rateGroup2.RateGroupMemberOut[0] -> eventManager.run
+    }
+
+    @ Ground uplink: TCP -> deframer -> router -> command dispatcher / file uplink
     connections Uplink {
       comDriver.$recv -> deframer.framedIn
       deframer.deframedOut -> router.dataIn
       router.commandOut -> cmdDisp.seqCmdBuff[0]
+      router.fileOut -> fileUplink.comIn
     }
 
     @ Ground downlink: events, telemetry and files -> framer -> TCP
     connections Downlink {
       eventManager.PktSend -> framer.comIn[0]
+      tlmChan.PktSend -> framer.comIn[1]
+      fileDownlink.comOut -> framer.comIn[2]
       framer.framedOut -> comDriver.$send
     }
   }
