@@ -288,4 +288,6 @@ def tester_for(component: ComponentBase, runtime: Runtime | None = None) -> Test
     return tester_class(type(component))(component, runtime)
 
 
+# Both names start with "test": a test module importing them must not get them collected.
+tester_class.__test__ = False
 tester_for.__test__ = False
