@@ -82,7 +82,7 @@ def band_stats(ortho, true_dem: np.ndarray) -> dict[str, Any]:
 
 
 def run_case(kind: str, seed: int, set_name: str, radius: float, width: int, hard_methods: tuple[str, ...],
-             keep_example: bool = False) -> dict[str, Any]:
+             keep_example: bool = False, oversample: float = 1.25) -> dict[str, Any]:
     """One panorama through the whole pipeline; a record per case (methods inside)."""
     _single_thread()
     import cv2
@@ -103,7 +103,7 @@ def run_case(kind: str, seed: int, set_name: str, radius: float, width: int, har
     le, ln = local_position(case.world, *case.truth, case.orbital.latitude_true_scale_deg)
     t0 = time.perf_counter()
     pano, truth = render_panorama(Scene(terrain, Sun(*case.rover_sun)), navcam_rig(width, width * 3 // 4),
-                                  le, ln, heading, wedges, seed=seed)
+                                  le, ln, heading, wedges, seed=seed, oversample=oversample)
     stages = {"render": time.perf_counter() - t0}
     ortho = orthomosaic_from_panorama(pano, timings=stages, latitude_deg=case.world.latitude_deg,
                                       sun=case.rover_sun)
@@ -221,6 +221,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--radius", type=float, default=30.0)
     p.add_argument("--seed-base", type=int, default=3000)
     p.add_argument("--timing-repeats", type=int, default=None, help="onboard program runs for timing (5; quick 1)")
+    p.add_argument("--oversample", type=float, default=1.25,
+                   help="renderer's angular oversampling of the spherical grid (1.25; 1.0 is faster)")
     p.add_argument("--kinds", default=None, help="terrain kinds, comma-separated (all)")
     p.add_argument("--hard-methods", default="mi", help="extra methods on the hard set, comma-separated")
     p.add_argument("--out", type=Path, default=Path("bench-results/stereo"))
@@ -232,20 +234,28 @@ def main(argv: Sequence[str] | None = None) -> int:
     per_kind = args.per_kind or (1 if args.quick else 33)
     width = args.width or (320 if args.quick else 640)
     hard = tuple(m for m in args.hard_methods.split(",") if m)
-    jobs = [(kind, args.seed_base * (si + 1) + i, s, args.radius, width, hard, i == 0 and si == 0)
+    jobs = [(kind, args.seed_base * (si + 1) + i, s, args.radius, width, hard, i == 0 and si == 0, args.oversample)
             for si, s in enumerate(SETS) for kind in kinds for i in range(per_kind)]
     print(f"{len(jobs)} panoramas at {width}x{width * 3 // 4}, {args.jobs} job(s)", flush=True)
     t0 = time.perf_counter()
     records: list[dict[str, Any]] = []
+    args.out.mkdir(parents=True, exist_ok=True)
+    partial = open(args.out / "records.partial.jsonl", "w")  # survives an interrupted run
+
+    def done(i: int, rec: dict[str, Any]) -> None:
+        records.append(rec)
+        partial.write(json.dumps({k: v for k, v in rec.items() if k != "_example"}) + "\n")
+        partial.flush()
+        _progress(i, len(jobs), rec, t0)
+
     if args.jobs > 1:
         with ProcessPoolExecutor(args.jobs) as ex:
             for i, rec in enumerate(ex.map(run_case, *zip(*jobs))):
-                records.append(rec)
-                _progress(i, len(jobs), rec, t0)
+                done(i, rec)
     else:
         for i, j in enumerate(jobs):
-            records.append(run_case(*j))
-            _progress(i, len(jobs), records[-1], t0)
+            done(i, run_case(*j))
+    partial.close()
     wall = time.perf_counter() - t0
     examples = [r.pop("_example") for r in records if "_example" in r]
     methods = list(dict.fromkeys(m for r in records for m in r["methods"]))
