@@ -27,9 +27,9 @@ import numpy as np
 SETS = {"nominal": 30.0, "hard": 180.0}
 METHODS = ("census", "ncc", "mi", "dem")
 # Variants that only the benchmark runs: census without the sun-dependent
-# adaptation (no relighting, fixed DEM weight 0.5), and the DEM-weight sweep
+# adaptation (no relighting, fixed DEM weight 0.25), and the DEM-weight sweep
 # (no relighting) that justifies the default weights.
-EXTRA = {"census-fixed": ("census", {"relight": False, "dem_weight": 0.5})}
+EXTRA = {"census-fixed": ("census", {"relight": False, "dem_weight": 0.25})}
 SWEEP_DEM_WEIGHTS = (0.0, 0.25, 0.5, 1.0, 2.0)
 
 
@@ -116,12 +116,12 @@ def timing(quick: bool) -> dict[str, Any]:
             ts.append(time.perf_counter() - t0)
         out[f"{method}_30m_median_s"] = float(np.median(ts))
     if not quick:
-        world = make_world("rocky", 9002, size_m=272.0, res_m=0.25)
+        world = make_world("rocky", 9002, size_m=340.0, res_m=0.25)
         orbital = render_orbital(world, seed=9002)
         e_min, e_max, n_min, n_max = orbital.bounds()
         truth = ((e_min + e_max) / 2, (n_min + n_max) / 2)
         ortho = render_rover(world, truth, sun=(260.0, 45.0), seed=9002)
-        prior = (truth[0] + 40.0, truth[1] - 50.0)
+        prior = (truth[0] + 30.0, truth[1] - 35.0)
         rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
         ts, errs = [], []
         for _ in range(max(3, reps // 3)):

@@ -26,16 +26,22 @@ NEIGHBOURS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 
 def census_transform(image: np.ndarray, valid: np.ndarray) -> np.ndarray:
     """Ternary census codes, shape (8, H, W), int8; neighbours outside the image are missing."""
     h, w = image.shape
-    img = np.zeros((h + 2, w + 2), np.float64)
+    # integer images are exact in float32; float images keep their precision
+    dtype = image.dtype if image.dtype.kind == "f" else np.float32
+    img = np.zeros((h + 2, w + 2), dtype)
     img[1:-1, 1:-1] = np.where(valid, image, 0)
     val = np.zeros((h + 2, w + 2), bool)
     val[1:-1, 1:-1] = valid
     centre = img[1:-1, 1:-1]
     codes = np.empty((8, h, w), np.int8)
+    nv = np.empty((h, w), bool)
     for k, (dy, dx) in enumerate(NEIGHBOURS):
-        nb = img[1 + dy:1 + dy + h, 1 + dx:1 + dx + w]
-        nv = val[1 + dy:1 + dy + h, 1 + dx:1 + dx + w] & valid
-        codes[k] = np.where(nv, np.where(nb < centre, 1, -1), 0)
+        c = codes[k]
+        np.less(img[1 + dy:1 + dy + h, 1 + dx:1 + dx + w], centre, out=c, casting="unsafe")
+        c <<= 1
+        c -= 1  # +1 darker neighbour, -1 otherwise
+        np.logical_and(val[1 + dy:1 + dy + h, 1 + dx:1 + dx + w], valid, out=nv)
+        c *= nv  # 0 where either is missing
     return codes
 
 
@@ -49,11 +55,11 @@ def hamming_counts(t_codes: np.ndarray, m_codes: np.ndarray, *, workers: int = 1
     t_valid = (t_codes != 0)
     total = int(t_valid.sum())
     corr = Correlator(t_codes.shape[1:], m_codes.shape[1:], exact_bound=total, workers=workers)
-    c = np.rint(corr.correlate_sum(corr.spectra(t_codes), corr.spectra(m_codes))).astype(np.int64)
+    c = np.rint(corr.correlate_sum(corr.template_spectra(t_codes), corr.spectra(m_codes))).astype(np.int64)
     if np.all(m_codes != 0):
         # Without holes in the map every template field finds a valid partner,
         # so N is constant and the second set of correlations can be skipped.
         n = np.full(c.shape, total, np.int64)
     else:
-        n = np.rint(corr.correlate_sum(corr.spectra(t_valid), corr.spectra(m_codes != 0))).astype(np.int64)
+        n = np.rint(corr.correlate_sum(corr.template_spectra(t_valid), corr.spectra(m_codes != 0))).astype(np.int64)
     return (n - c) // 2, n

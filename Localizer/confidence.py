@@ -27,7 +27,7 @@ class ConfidenceModel:
     exclusion_m: float = 2.0
     ambiguity_threshold: float = 0.15
     width_level: float = 0.1
-    floor_m: float = 0.35
+    floor_m: float = 0.1
     width_gain: float = 1.0
 
 

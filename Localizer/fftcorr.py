@@ -45,6 +45,13 @@ class Correlator:
         return scipy.fft.rfft2(np.asarray(stack).astype(self.dtype, copy=False), s=self.fs,
                                axes=(-2, -1), workers=self.workers)
 
+    def template_spectra(self, stack: np.ndarray) -> np.ndarray:
+        """Same as ``spectra`` for a stack much smaller than the FFT: the row
+        transforms run only over the template's own rows (pruned zero padding)."""
+        a = np.asarray(stack).astype(self.dtype, copy=False)
+        rows = scipy.fft.rfft(a, n=self.fs[1], axis=-1, workers=self.workers)
+        return scipy.fft.fft(rows, n=self.fs[0], axis=-2, workers=self.workers, overwrite_x=True)
+
     def inverse(self, spectrum: np.ndarray) -> np.ndarray:
         """Valid part of the inverse transform of a (summed) cross spectrum."""
         out = scipy.fft.irfft2(spectrum, s=self.fs, axes=(-2, -1), workers=self.workers)
@@ -63,4 +70,4 @@ def correlation_sum(templates: np.ndarray, images: np.ndarray, *, exact_bound: f
     templates = templates[None] if templates.ndim == 2 else templates
     images = images[None] if images.ndim == 2 else images
     c = Correlator(templates.shape[1:], images.shape[1:], exact_bound=exact_bound, workers=workers)
-    return c.correlate_sum(c.spectra(templates), c.spectra(images))
+    return c.correlate_sum(c.template_spectra(templates), c.spectra(images))

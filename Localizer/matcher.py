@@ -26,12 +26,12 @@ METHODS = ("census", "ncc", "mi", "dem")
 
 # Default weights of the appearance and DEM costs per method.  The census
 # cost is a mismatch fraction (about 0.5 for unrelated images), the DEM cost
-# an RMS residual in metres; 1.0 : 0.5 puts more weight on appearance, as the
+# an RMS residual in metres; 1.0 : 0.25 puts more weight on appearance, as the
 # paper does, and was the best of the weight sweep on the nominal benchmark
 # set (README).  The baselines are plain appearance correlators (as compared
 # in the paper's Fig. 8), so their DEM weight is 0 unless given.
 DEFAULT_WEIGHTS = {
-    "census": (1.0, 0.5),
+    "census": (1.0, 0.25),
     "ncc": (1.0, 0.0),
     "mi": (1.0, 0.0),
     "dem": (0.0, 1.0),
