@@ -145,7 +145,8 @@ def run(input_path: str | Path) -> dict:
     if sun is not None:
         if not isinstance(sun, dict):
             raise InputError("input 'sun' must be an object with azimuth_deg and elevation_deg")
-        sun = (_number(sun.get("azimuth_deg"), "sun.azimuth_deg"), _number(sun.get("elevation_deg"), "sun.elevation_deg"))
+        sun = (_number(sun.get("azimuth_deg"), "sun.azimuth_deg"),
+               _number(sun.get("elevation_deg"), "sun.elevation_deg"))
 
     try:
         popts = PipelineOptions.from_json(opts.get("pipeline", {}) or {})
