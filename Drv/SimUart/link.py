@@ -177,7 +177,8 @@ class Wire:
         lost: set[int] = set()
         for cut_start, cut_end in self.cuts:
             first = max(0, math.floor((cut_start - start) / byte_time))
-            last = count if cut_end is None else min(count, math.ceil((cut_end - start) / byte_time))
+            last = count if cut_end is None else \
+                min(count, math.ceil((cut_end - start) / byte_time))
             lost.update(range(first, last))
         return lost
 
