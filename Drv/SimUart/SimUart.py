@@ -164,6 +164,10 @@ class SimUart(SimUartComponentBase):
         return len(self._tx_buffer)
 
     def send_handler(self, portNum: int, data: bytes) -> str:
+        if not isinstance(data, (bytes, bytearray, memoryview)):
+            # bytes(5) would quietly make five zero bytes: refuse anything that is not a buffer.
+            self.log_WARNING_LO_SendRejected(0, f"not a byte buffer: {type(data).__name__}")
+            return SEND_ERROR
         data = bytes(data)
         if not data:
             return SEND_OK

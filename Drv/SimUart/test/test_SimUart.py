@@ -113,6 +113,8 @@ def test_refused_writes_report_the_reason():
     assert rce.invoke_to_send(0, b"") == SEND_OK
     assert rce.invoke_to_send(0, bytes(101)) == SEND_ERROR
     rce.assert_events_SendRejected(0, 101, "larger than the 100-byte transmit buffer")
+    assert rce.invoke_to_send(0, 5) == SEND_ERROR
+    rce.assert_events_SendRejected(1, 0, "not a byte buffer: int")
     alone = tester_for(SimUart("alone", 0x300))
     assert alone.invoke_to_send(0, b"x") == SEND_ERROR
     alone.assert_events_SendRejected(0, 1, "not attached to a serial link")

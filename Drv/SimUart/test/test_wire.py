@@ -3,6 +3,8 @@ import struct
 import zlib
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from Drv.SimUart.wire import (HEADER_SIZE, MAX_PAYLOAD, OVERHEAD, SYNC_BYTES, UartDeframer,
                               encode_frame, wire_size)
@@ -111,3 +113,39 @@ def test_sync_word_inside_payload_does_not_confuse():
     inner = SYNC_BYTES + b"\0\0\0\0\0\x05" + b"zz"
     stream = encode_frame(0, inner) + encode_frame(len(inner), b"after")
     assert [c[1] for c in chunks(d, stream)] == [inner, b"after"]
+
+
+FUZZ = settings(derandomize=True, database=None, max_examples=300, deadline=None,
+                suppress_health_check=[HealthCheck.too_slow])
+
+
+@FUZZ
+@given(st.binary(max_size=3000), st.integers(1, 64))
+def test_random_bytes_never_raise_or_yield(data, step):
+    d = UartDeframer()
+    for i in range(0, len(data), step):
+        assert d.feed(data[i:i + step]) == []
+
+
+@FUZZ
+@given(st.lists(st.binary(min_size=1, max_size=300), min_size=1, max_size=8),
+       st.lists(st.tuples(st.integers(0, 10_000), st.integers(0, 255)), max_size=6),
+       st.integers(1, 200))
+def test_damaged_streams_deliver_only_what_was_sent(payloads, edits, step):
+    offsets, position, stream = [], 0, b""
+    for p in payloads:
+        offsets.append(position)
+        stream += encode_frame(position, p)
+        position += len(p)
+    damaged = bytearray(stream)
+    for where, value in edits:
+        damaged[where % len(damaged)] ^= value or 1
+    d = UartDeframer()
+    got = []
+    for i in range(0, len(damaged), step):
+        got += d.feed(bytes(damaged[i:i + step]))
+    sent = dict(zip(offsets, payloads))
+    for chunk in got:
+        assert sent.get(chunk.offset) == chunk.payload
+    if not edits:
+        assert [c.payload for c in got] == payloads
