@@ -1,4 +1,4 @@
-"""Tester-based tests of Svc.CmdSequencer in virtual time, with sequences compiled by fprime-seqgen.
+"""Tester-based tests of Svc.CmdSequencer in virtual time, with sequences from fprime-seqgen.
 
 The Tester plays the command dispatcher: every packet the sequencer sends on comCmdOut is
 recorded with its virtual send time and answered (after `response_delay_us`) on cmdResponseIn
@@ -393,6 +393,21 @@ def test_timeout_zero_waits_forever(t, storage, seqgen, opcodes):
     assert t.component.running and t.responses_to("CS_RUN") == []
 
 
+def test_timeout_in_manual_mode(t, storage, seqgen, opcodes):
+    put(storage, "three.bin", seqgen(THREE_SEQ))
+    t.responses[opcodes["Rce.cmdDisp.CMD_NO_OP"]] = None
+    t.command("CS_MANUAL", 1)
+    t.command("CS_RUN", 2, "three.bin", "WAIT")
+    t.command("CS_JOIN_WAIT", 3)                     # nothing runs before CS_START
+    t.command("CS_START", 4)
+    t.command("CS_JOIN_WAIT", 5)
+    t.runtime.run_for(6 * S + 1)                      # sent at 1 s, timeout 5 s
+    t.assert_events_CS_SequenceTimeout(0, "three.bin", 0, opcodes["Rce.cmdDisp.CMD_NO_OP"])
+    assert [(r.cmd_seq, r.response) for r in t.cmd_responses
+            if r.opcode == t.opcode("CS_JOIN_WAIT")] == [(3, "OK"), (5, "EXECUTION_ERROR")]
+    assert t.last_tlm("CS_Errors") == 1
+
+
 def test_response_with_a_stale_context_is_ignored(t, storage, seqgen, opcodes):
     put(storage, "three.bin", seqgen(THREE_SEQ))
     noop = opcodes["Rce.cmdDisp.CMD_NO_OP"]
@@ -585,8 +600,9 @@ def test_configure_rejects_bad_values():
     assert component.timeout_us == seconds(2.5)
 
 
-def test_long_names_are_cut_in_events(t):
-    name = "d/" * 120 + "x.bin"                      # 245 bytes: fits the command
+def test_longest_names_are_reported_whole(t):
+    name = "d/" * 125 + "x.bin"                      # 255 bytes: the longest CS_RUN takes
+    assert len(name) == 255
     t.command("CS_RUN", 1, name, "WAIT")
     t.assert_events_CS_FileNotFound(0, name)
     t.assert_cmd_response(0, t.opcode("CS_RUN"), 1, "EXECUTION_ERROR")
