@@ -284,8 +284,35 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.no_figures:
         from .benchplots import figures
         figures(result, examples, args.out)
+    print(markdown_summary(result))
     print(f"wrote {args.out / 'bench.json'}")
     return 0
+
+
+def markdown_summary(result: dict[str, Any]) -> str:
+    """The headline figures as Markdown tables (pasted into Localizer/stereo/README.md)."""
+    lines = []
+    cols = ("n", "mean_m", "median_m", "p99_m", "max_m", "over_1m", "wrong_unflagged", "flagged_ambiguous")
+    lines.append("| set | method | " + " | ".join(cols) + " |")
+    lines.append("|---" * (len(cols) + 2) + "|")
+    for s, per in result["summary"].items():
+        for m, row in per.items():
+            cells = [f"{row[c]:.3f}" if isinstance(row[c], float) else str(row[c]) for c in cols]
+            lines.append(f"| {s} | {m} | " + " | ".join(cells) + " |")
+    lines.append("")
+    lines.append("| set | band | coverage mean | height median abs m | height RMS m (median) | p90 abs m | bias m |")
+    lines.append("|---|---|---|---|---|---|---|")
+    for s, bands in result["bands"].items():
+        for b, v in bands.items():
+            f = [v["coverage_mean"], v["height_median_abs_m"], v["height_rms_m_median"],
+                 v["height_p90_abs_m_median"], v["height_bias_m_median"]]
+            lines.append(f"| {s} | {b} m | " + " | ".join("-" if x is None else f"{x:.3f}" for x in f) + " |")
+    lines.append("")
+    lines.append("| stage | median s |")
+    lines.append("|---|---|")
+    for k, v in result["stages"].items():
+        lines.append(f"| {k} | {v:.3f} |")
+    return "\n".join(lines)
 
 
 def _progress(i: int, n: int, rec: dict[str, Any], t0: float) -> None:
