@@ -96,7 +96,10 @@ def calibrate_uncertainty(records: list[dict[str, Any]], target: float = 0.99) -
 
 
 def timing(quick: bool) -> dict[str, Any]:
-    """Median single-core runtime of each method at 30 m (and census at 100 m) and peak memory."""
+    """Median single-core runtime of each method at 30 m (and census at 100 m) and peak memory.
+
+    Wall time and process CPU time are both reported: the machine is shared,
+    and under contention the CPU time is the fairer single-core figure."""
     _single_thread()
     import resource
     from . import match
@@ -109,12 +112,28 @@ def timing(quick: bool) -> dict[str, Any]:
     out: dict[str, Any] = {"ortho_shape": list(case.ortho.appearance.shape),
                            "ortho_valid_px": int(case.ortho.appearance_valid.sum()), "repeats": reps}
     for method in METHODS:
-        ts = []
+        ts, cs = [], []
         for _ in range(1 if (method == "mi" and quick) else reps):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             match(case.orbital, case.ortho, prior=case.prior, search_radius_m=30.0, method=method)
             ts.append(time.perf_counter() - t0)
+            cs.append(time.process_time() - c0)
         out[f"{method}_30m_median_s"] = float(np.median(ts))
+        out[f"{method}_30m_cpu_median_s"] = float(np.median(cs))
+    from .model import OrbitalMap
+    m = case.orbital
+    holes = m.appearance_valid.copy()
+    holes[: holes.shape[0] // 3] = False  # a masked band crossing the search window
+    holed = OrbitalMap(m.appearance, m.dem, origin=m.origin, appearance_valid=holes, sun=m.sun)
+    for label, orb, opts in (("census_30m_holes", holed, {}), ("census_30m_relit", m, {"relight": True})):
+        ts, cs = [], []
+        for _ in range(reps):
+            t0, c0 = time.perf_counter(), time.process_time()
+            match(orb, case.ortho, prior=case.prior, search_radius_m=30.0, **opts)
+            ts.append(time.perf_counter() - t0)
+            cs.append(time.process_time() - c0)
+        out[f"{label}_median_s"] = float(np.median(ts))
+        out[f"{label}_cpu_median_s"] = float(np.median(cs))
     if not quick:
         world = make_world("rocky", 9002, size_m=340.0, res_m=0.25)
         orbital = render_orbital(world, seed=9002)
@@ -122,21 +141,43 @@ def timing(quick: bool) -> dict[str, Any]:
         truth = ((e_min + e_max) / 2, (n_min + n_max) / 2)
         ortho = render_rover(world, truth, sun=(260.0, 45.0), seed=9002)
         prior = (truth[0] + 30.0, truth[1] - 35.0)
-        rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-        ts, errs = [], []
+        ts, cs, errs = [], [], []
         for _ in range(max(3, reps // 3)):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             r = match(orbital, ortho, prior=prior, search_radius_m=100.0)
             ts.append(time.perf_counter() - t0)
+            cs.append(time.process_time() - c0)
             errs.append(math.hypot(r.easting - truth[0], r.northing - truth[1]))
         out["census_100m_median_s"] = float(np.median(ts))
+        out["census_100m_cpu_median_s"] = float(np.median(cs))
         out["census_100m_error_m"] = float(np.median(errs))
-        out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-        out["peak_rss_before_100m_mb"] = rss0 / 1024.0
-    else:
-        out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+        out.update(_peak_memory(orbital, ortho, prior))
+    out["bench_process_peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     out["load_average"] = os.getloadavg()
     return out
+
+
+def _peak_memory(orbital: Any, ortho: Any, prior: tuple[float, float]) -> dict[str, float]:
+    """Peak RSS of a fresh process that loads a map package and runs one 100 m census match,
+    as the onboard process would (the 0.5 GB budget of the paper)."""
+    import subprocess
+    import tempfile
+    from .mappackage import save_map_package
+    from .orthoio import save_orthomosaic
+    with tempfile.TemporaryDirectory() as d:
+        save_map_package(Path(d) / "map.lmap", orbital)
+        save_orthomosaic(Path(d) / "ortho.npz", ortho)
+        code = ("import resource, sys; from Localizer.mappackage import load_map_package; "
+                "from Localizer.orthoio import load_orthomosaic; from Localizer import match; "
+                "r0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss; "
+                f"m = load_map_package(sys.argv[1]); o = load_orthomosaic(sys.argv[2]); "
+                f"match(m, o, prior={tuple(prior)!r}, search_radius_m=100.0); "
+                "print(r0, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+        root = Path(__file__).resolve().parent.parent
+        p = subprocess.run([sys.executable, "-c", code, str(Path(d) / "map.lmap"), str(Path(d) / "ortho.npz")],
+                           capture_output=True, text=True, cwd=root, check=True)
+    r0, r1 = (float(x) / 1024.0 for x in p.stdout.split())
+    return {"match_100m_peak_rss_mb": r1, "after_imports_rss_mb": r0, "map_shape": list(orbital.shape)}
 
 
 def map_sizes(quick: bool) -> dict[str, Any]:
@@ -185,7 +226,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--seed-base", type=int, default=1000, help="seeds are base*(set+1)+i (use another base "
                    "for a calibration run independent of the reported one)")
     p.add_argument("--no-figures", action="store_true")
+    p.add_argument("--timing-only", action="store_true", help="only the timing and memory section (timing.json)")
     args = p.parse_args(rest)
+    if args.timing_only:
+        t = timing(args.quick)
+        print("timing:", json.dumps(t))
+        from .cli import write_json_atomic
+        write_json_atomic(args.out / "timing.json", t)
+        return 0
     from .synthetic.terrain import KINDS
     per_kind = args.per_kind or (1 if args.quick else 66)
     jobs = [(kind, args.seed_base * (si + 1) + i, set_name, args.radius, not args.quick)

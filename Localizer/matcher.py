@@ -13,7 +13,6 @@ import time
 from typing import Any
 
 import numpy as np
-from scipy import ndimage
 
 from . import baselines, census, confidence, demcost, relight
 from .errors import InputError, SearchRegionError
@@ -243,5 +242,17 @@ def _dem_surface(orbital: OrbitalMap, ortho: Orthomosaic, k_east: float, r0: int
         return None
     cost = demcost.dem_rms_surface(np.where(tdv, td, 0.0).astype(np.float64), tdv, reg, regv,
                                    min_overlap=min_overlap)
-    pp, qq = np.meshgrid(p - i0, q - j0, indexing="ij")
-    return ndimage.map_coordinates(cost, [pp, qq], order=1, mode="constant", cval=np.nan)
+    return _bilinear_on_grid(cost, p - i0, q - j0)
+
+
+def _bilinear_on_grid(a: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """Bilinear samples of ``a`` on the grid rows x cols (separable: two 1-D passes).
+
+    The sample coordinates lie inside ``a`` by construction of the DEM window.
+    """
+    ir = np.clip(np.floor(rows).astype(int), 0, a.shape[0] - 2)
+    ic = np.clip(np.floor(cols).astype(int), 0, a.shape[1] - 2)
+    fr = (rows - ir)[:, None]
+    fc = (cols - ic)[None, :]
+    tmp = (1 - fr) * a[ir] + fr * a[ir + 1]
+    return (1 - fc) * tmp[:, ic] + fc * tmp[:, ic + 1]

@@ -91,3 +91,12 @@ def test_half_resolution_map(rocky_case):
     r = match(m2, rocky_case.ortho, prior=rocky_case.prior)
     assert err(r, rocky_case) < 0.5
     assert r.surface_res_m == 0.5
+
+
+def test_separable_bilinear_equals_scipy():
+    from scipy import ndimage
+    from Localizer.matcher import _bilinear_on_grid
+    a = np.random.default_rng(0).normal(size=(30, 40))
+    r, c = np.linspace(1.2, 27.9, 50), np.linspace(0.5, 38.3, 60)
+    rr, cc = np.meshgrid(r, c, indexing="ij")
+    assert np.allclose(_bilinear_on_grid(a, r, c), ndimage.map_coordinates(a, [rr, cc], order=1), atol=1e-12)
