@@ -62,9 +62,19 @@ def _cached(fingerprint: tuple) -> fpp.Model:
     return analyze([Path(p[0]) for p in fingerprint if p[0].endswith(".fpp")])
 
 
-def project_model() -> fpp.Model:
-    """The whole project's model, analysed once per process (and again if a file changes)."""
-    return _cached(_fingerprint(model_files()))
+_current: fpp.Model | None = None
+
+
+def project_model(refresh: bool = False) -> fpp.Model:
+    """The whole project's model, analysed once per process.
+
+    refresh=True looks at the files again and re-analyses them if one changed (scanning the
+    tree costs milliseconds, far too much for the per-packet callers of the cached model).
+    """
+    global _current
+    if _current is None or refresh:
+        _current = _cached(_fingerprint(model_files()))
+    return _current
 
 
 def component_symbol(model: fpp.Model, qualified_name: str):

@@ -21,6 +21,7 @@ def _resolver() -> TypeResolver:
     return TypeResolver(project_model())
 
 
+@functools.lru_cache(maxsize=None)
 def type_codec(name: str):
     model = project_model()
     sym = model.lookup(name, kind=fpp.Symbol.AliasType) or model.lookup(name, kind=fpp.Symbol.EnumType)
@@ -29,6 +30,7 @@ def type_codec(name: str):
     return _resolver().codec(model.analysis.type_map[sym.definition.node_id])
 
 
+@functools.lru_cache(maxsize=None)
 def constant(name: str):
     return _resolver().constant(name)
 
