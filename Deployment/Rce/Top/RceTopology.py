@@ -15,6 +15,7 @@ def configure(deployment) -> None:
         deployment["prmDb"].configure(file=storage / "PrmDb.dat")
         deployment["fileUplink"].configure(storage_root=storage)
         deployment["fileDownlink"].configure(storage_root=storage)
+        deployment["cmdSeq"].configure(storage_root=storage)
     base_hz = settings.get("runtime", "rate_group_hz") if settings else 10
     deployment["rateGroupDriver"].configure(dividers=RATE_GROUP_DIVIDERS,
                                             period_us=US_PER_S // base_hz)

@@ -33,4 +33,6 @@ module Rce {
   instance fileDownlink: Svc.FileDownlink base id 0x0E00 queue size 16
 
   instance textLogger: Svc.PassiveConsoleTextLogger base id 0x0F00
+
+  instance cmdSeq: Svc.CmdSequencer base id 0x1000 queue size 32
 }

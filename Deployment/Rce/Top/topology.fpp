@@ -18,6 +18,7 @@ module Rce {
     instance fileUplink
     instance fileDownlink
     instance textLogger
+    instance cmdSeq
 
     command connections instance cmdDisp
     event connections instance eventManager
@@ -33,6 +34,12 @@ module Rce {
       rateGroup1.RateGroupMemberOut[0] -> tlmChan.Run
       rateGroup1.RateGroupMemberOut[1] -> fileDownlink.Run
       rateGroup2.RateGroupMemberOut[0] -> eventManager.run
+    }
+
+    @ The sequencer sends its commands through the dispatcher's second command source
+    connections Sequencer {
+      cmdSeq.comCmdOut -> cmdDisp.seqCmdBuff[1]
+      cmdDisp.seqCmdStatus[1] -> cmdSeq.cmdResponseIn
     }
 
     @ Ground uplink: TCP -> deframer -> router -> command dispatcher / file uplink
