@@ -106,6 +106,7 @@ class ComponentBase:
         self._params: dict[int, list] = {pid: [p.default, PARAM_UNINIT]
                                          for pid, p in self.SPEC.params.items()}
         self._thread_wakeup = None
+        self.halted = False
 
     # ------------------------------------------------------------------ wiring
     def set_output(self, port: str, num: int, target: Callable) -> None:
@@ -123,9 +124,11 @@ class ComponentBase:
         if not 0 <= num < spec.size:
             raise IndexError(f"{self.name}.{port} has no port number {num}")
         entry = getattr(self, f"{port}_handlerBase")
-        return lambda *args: entry(num, *args)
+        return lambda *args: None if self.halted else entry(num, *args)
 
     def _call_out(self, port: str, num: int, *args):
+        if self.halted:
+            return None
         targets = self._out[port]
         if not 0 <= num < len(targets):
             raise IndexError(f"{self.name}.{port}: no port number {num}")
@@ -151,15 +154,22 @@ class ComponentBase:
         if self._thread_wakeup is not None and not self._thread_wakeup.triggered:
             self._thread_wakeup.succeed()
 
+    def halt(self) -> None:
+        """Power off: the component neither runs nor sends again (its deployment was stopped)."""
+        self.halted = True
+        self._wake()
+
     def _thread(self):
-        while True:
-            while len(self.queue):
-                self.dispatch_one()
+        while not self.halted:
+            while len(self.queue) and self.dispatch_one():
+                pass
             self._thread_wakeup = self.runtime.event()
             yield self._thread_wakeup
 
     def dispatch_one(self) -> bool:
         """Handles one queued message; False if the queue was empty."""
+        if self.halted:
+            return False
         message = self.queue.get()
         if message is None:
             return False
@@ -302,7 +312,7 @@ class ComponentBase:
         port = self.SPEC.special_port("time")
         if port is None or not self._is_connected(port.name, 0):
             return Time()
-        return self._call_out(port.name, 0)
+        return self._call_out(port.name, 0) or Time()
 
     def _log(self, event: EventSpec, values: tuple) -> None:
         if event.throttle is not None and self._throttled(event):

@@ -16,6 +16,19 @@ from Fw.settings import SettingsError, load_settings
 from Fw.topology import Deployment
 
 
+def composition(name: str):
+    """The System class of Deployment/<name>/system.py, or None for an FPP deployment."""
+    import importlib
+    module_name = f"Deployment.{name}.system"
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as error:
+        if error.name != module_name:
+            raise
+        return None
+    return module.System
+
+
 def parse_args(name: str, argv: list[str] | None):
     parser = argparse.ArgumentParser(prog=name, description=f"The {name} deployment.")
     parser.add_argument("-a", "--address", help="GDS address (loopback only)")
@@ -51,14 +64,22 @@ def main(name: str, argv: list[str] | None = None) -> int:
     except (SettingsError, ValueError) as error:
         print(f"{name}: error: {error}", file=sys.stderr)
         return 2
-    storage = args.storage or settings.path_of("storage", "root") / name
-    storage.mkdir(parents=True, exist_ok=True)
     from Fw.packets import type_codec
     time_base = type_codec("TimeBase").value_of(settings.get("runtime", "time_base"))
     runtime = Runtime(paced=True, acceleration=settings.get("runtime", "acceleration"),
                       time_base=time_base)
-    deployment = Deployment(name, runtime, settings=settings, storage=storage,
-                            options={"ground_link": True})
+    system = composition(name)
+    if system is not None:
+        # A composition of deployments (Deployment/<name>/system.py): each keeps its own
+        # storage folder under the root.
+        storage = args.storage or settings.path_of("storage", "root")
+        storage.mkdir(parents=True, exist_ok=True)
+        deployment = system(runtime, settings=settings, storage_root=storage, ground_link=True)
+    else:
+        storage = args.storage or settings.path_of("storage", "root") / name
+        storage.mkdir(parents=True, exist_ok=True)
+        deployment = Deployment(name, runtime, settings=settings, storage=storage,
+                                options={"ground_link": True})
     deployment.start()
 
     def stop(signum, frame):

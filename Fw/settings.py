@@ -70,6 +70,10 @@ def _names(text: str) -> list[str]:
     return names
 
 
+def _names_or_none(text: str) -> list[str]:
+    return _names(text) if text.strip() else []
+
+
 def _time_base(text: str) -> str:
     if not text.startswith("TB_"):
         raise ValueError("is not a TimeBase constant (TB_...)")
@@ -83,7 +87,7 @@ def _path(text: str) -> str:
 
 
 SCHEMA: dict[str, dict[str, tuple[Callable[[str], Any], Any]]] = {
-    "project": {"deployments": (_names, None)},
+    "project": {"deployments": (_names, None), "systems": (_names_or_none, [])},
     "gds": {
         "address": (_loopback, "127.0.0.1"),
         "port": (_port, 50000),
@@ -98,6 +102,7 @@ SCHEMA: dict[str, dict[str, tuple[Callable[[str], Any], Any]]] = {
     },
     "link": {
         "rate_bytes_per_s": (_positive_int, 10_000),
+        "hbs_boot_s": (_positive_float, 30.0),
     },
 }
 

@@ -141,10 +141,13 @@ class Deployment:
         self.started = True
 
     def stop(self) -> None:
+        """Stops every component: shutdown hooks (sockets, timers), then power off."""
         for component in self.instances.values():
             hook = getattr(component, "shutdown", None)
             if hook is not None:
                 hook()
+        for component in self.instances.values():
+            component.halt()
 
     def command(self, mnemonic: str, *args, cmd_seq: int = 0) -> None:
         """Sends a command straight to its component (for in-process tests and dry runs)."""

@@ -118,16 +118,62 @@ def _write_executable(deployment: str) -> None:
     _write_atomic(executable_path(deployment), script.encode(), 0o755)
 
 
+def composes(name: str) -> tuple[str, ...] | None:
+    """The deployments a composition (Deployment/<name>/system.py) is made of, else None."""
+    import importlib
+    if not (PROJECT_ROOT / "Deployment" / name / "system.py").exists():
+        return None
+    return tuple(importlib.import_module(f"Deployment.{name}.system").COMPOSES)
+
+
+def _merge_dictionaries(name: str, parts: tuple[str, ...]) -> None:
+    """One dictionary for the GDS from the deployments' own (their ids are disjoint)."""
+    merged = dictionary_path(parts[0])
+    with tempfile.TemporaryDirectory() as tmp:
+        for i, part in enumerate(parts[1:]):
+            out = Path(tmp) / f"merged{i}.json"
+            result = subprocess.run(
+                [_tool("fprime-merge-dictionary"), "--name", name, "--output", str(out),
+                 str(merged), str(dictionary_path(part))], capture_output=True, text=True)
+            if result.returncode != 0:
+                raise BuildError(f"fprime-merge-dictionary failed for {name}:\n"
+                                 + (result.stderr or result.stdout).strip())
+            merged = out
+        _write_atomic(dictionary_path(name), merged.read_bytes())
+
+
 def build(deployments: list[str] | None = None, force: bool = False, quiet: bool = False) -> list[str]:
-    """Builds the given deployments (default: settings.ini's); returns those rebuilt."""
+    """Builds the given deployments and compositions (default: settings.ini's); returns those
+    rebuilt."""
     if deployments is None:
         from Fw.settings import load_settings
-        deployments = load_settings().get("project", "deployments")
+        settings = load_settings()
+        deployments = settings.get("project", "deployments") + settings.get("project", "systems")
+    rebuilt = []
+    systems = [d for d in deployments if composes(d)]
+    for system in systems:
+        parts = composes(system)
+        rebuilt += build([p for p in parts if p not in deployments], force, quiet)
+    deployments = [d for d in deployments if d not in systems] + systems
     files = _inputs()
     units = [p for p in files if p.suffix == ".fpp"]
-    rebuilt = []
     checked = False
     for deployment in deployments:
+        parts = composes(deployment)
+        if parts is not None:
+            digest = _digest(files, deployment)
+            stamp = ARTIFACTS / deployment / STAMP
+            if force or not stamp.exists() or stamp.read_text() != digest \
+                    or not dictionary_path(deployment).exists() \
+                    or not executable_path(deployment).exists():
+                _merge_dictionaries(deployment, parts)
+                _write_executable(deployment)
+                _write_atomic(stamp, digest.encode())
+                rebuilt.append(deployment)
+                if not quiet:
+                    print(f"built {dictionary_path(deployment).relative_to(PROJECT_ROOT)} "
+                          f"(merged {', '.join(parts)})")
+            continue
         if not (PROJECT_ROOT / "Deployment" / deployment / "Top").is_dir():
             raise BuildError(f"no deployment {deployment}: Deployment/{deployment}/Top is missing")
         digest = _digest(files, deployment)

@@ -35,6 +35,10 @@ module Svc {
     @ Ages relayed commands (timeouts)
     sync input port run: Svc.Sched
 
+    @ Invoked while the backlog is under its low-water mark: a producer driven by it (a file
+    @ sender's Run port) is paced by the line itself, never outrunning it
+    output port credit: Svc.Sched
+
     @ Commands for the other deployment arrive here (the hub registers their opcodes)
     command recv port cmdIn
     command reg port cmdRegOut

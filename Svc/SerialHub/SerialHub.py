@@ -25,6 +25,8 @@ from Svc.SerialHub.protocol import COMMAND, PACKET, RESPONSE, Message
 SerialHubComponentBase = component_base("Svc.SerialHub")
 
 DEFAULT_BACKLOG_LIMIT = 4 << 20
+# Below this many waiting bytes the hub asks its paced producers for more.
+DEFAULT_LOW_WATER = 4096
 DEFAULT_COMMAND_TIMEOUT_S = 60
 
 
@@ -45,6 +47,7 @@ class SerialHub(SerialHubComponentBase):
         super().__init__(name, base_id, queue_depth)
         self.remote: str | None = None
         self.backlog_limit = DEFAULT_BACKLOG_LIMIT
+        self.low_water = DEFAULT_LOW_WATER
         self.command_timeout_us = DEFAULT_COMMAND_TIMEOUT_S * US_PER_S
         self._framer = FprimeFramer()
         self._deframer = FprimeDeframer(on_problem=self._link_problem)
@@ -57,9 +60,14 @@ class SerialHub(SerialHubComponentBase):
         self.relayed_count = 0
 
     def configure(self, *, remote: str | None = None, backlog_limit: int | None = None,
-                  command_timeout_s: float | None = None) -> None:
-        """remote: the deployment whose commands this hub relays (the commanding side only)."""
+                  command_timeout_s: float | None = None, low_water: int | None = None) -> None:
+        """remote: the deployment whose commands this hub relays (the commanding side only);
+        low_water: backlog bytes under which `credit` asks paced producers for more."""
         self.remote = remote
+        if low_water is not None:
+            if low_water < 1:
+                raise ValueError(f"{self.name}: low_water must be positive")
+            self.low_water = int(low_water)
         if backlog_limit is not None:
             if backlog_limit < 1:
                 raise ValueError(f"{self.name}: backlog_limit must be positive")
@@ -97,6 +105,11 @@ class SerialHub(SerialHubComponentBase):
             self.sent += 1
         self.tlmWrite_MessagesSent(self.sent)
         self.tlmWrite_Backlog(self._backlog_bytes)
+        self._offer_credit()
+
+    def _offer_credit(self) -> None:
+        if self._backlog_bytes < self.low_water and self.isConnected_credit_OutputPort(0):
+            self.credit_out(0, self._backlog_bytes)
 
     def uartReady_handler(self, portNum: int) -> None:
         self._waiting_ready = False
@@ -121,6 +134,7 @@ class SerialHub(SerialHubComponentBase):
         self._send(Message(RESPONSE, opCode, cmdSeq, response=response))
 
     def run_handler(self, portNum: int, context: int) -> None:
+        self._offer_credit()  # also starts a paced producer when nothing is flowing
         if not self._relayed or self.runtime is None:
             return
         now = self.runtime.now_us

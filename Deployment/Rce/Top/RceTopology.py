@@ -16,6 +16,11 @@ def configure(deployment) -> None:
         deployment["fileUplink"].configure(storage_root=storage)
         deployment["fileDownlink"].configure(storage_root=storage)
         deployment["cmdSeq"].configure(storage_root=storage)
+        # Paced by the hub's credit: more packets only while the line keeps up.
+        deployment["hbsFileSend"].configure(storage_root=storage, packets_per_tick=2)
+        deployment["hbsFileReceive"].configure(storage_root=storage / "from_hbs")
+    # The RCE relays the HBS's commands: their opcodes come from the Hbs topology's model.
+    deployment["hbsHub"].configure(remote="Hbs")
     base_hz = settings.get("runtime", "rate_group_hz") if settings else 10
     deployment["rateGroupDriver"].configure(dividers=RATE_GROUP_DIVIDERS,
                                             period_us=US_PER_S // base_hz)

@@ -35,4 +35,16 @@ module Rce {
   instance textLogger: Svc.PassiveConsoleTextLogger base id 0x0F00
 
   instance cmdSeq: Svc.CmdSequencer base id 0x1000 queue size 32
+
+  @ The HBS end of the hub pattern: relays HBS commands, brings its events and telemetry
+  instance hbsHub: Svc.SerialHub base id 0x1100
+
+  @ The serial line to the HBS
+  instance hbsUart: Drv.SimUart base id 0x1200
+
+  @ Files to the HBS
+  instance hbsFileSend: Svc.FileDownlink base id 0x1300 queue size 16
+
+  @ Files from the HBS
+  instance hbsFileReceive: Svc.FileUplink base id 0x1400 queue size 256
 }

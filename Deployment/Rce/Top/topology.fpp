@@ -19,6 +19,10 @@ module Rce {
     instance fileDownlink
     instance textLogger
     instance cmdSeq
+    instance hbsHub
+    instance hbsUart
+    instance hbsFileSend
+    instance hbsFileReceive
 
     command connections instance cmdDisp
     event connections instance eventManager
@@ -34,6 +38,7 @@ module Rce {
       rateGroup1.RateGroupMemberOut[0] -> tlmChan.Run
       rateGroup1.RateGroupMemberOut[1] -> fileDownlink.Run
       rateGroup2.RateGroupMemberOut[0] -> eventManager.run
+      rateGroup2.RateGroupMemberOut[1] -> hbsHub.run
     }
 
     @ The sequencer sends its commands through the dispatcher's second command source
@@ -55,7 +60,19 @@ module Rce {
       eventManager.PktSend -> framer.comIn[0]
       tlmChan.PktSend -> framer.comIn[1]
       fileDownlink.comOut -> framer.comIn[2]
+      hbsHub.packetOut[0] -> framer.comIn[3]
       framer.framedOut -> comDriver.$send
+    }
+
+    @ The HBS: files both ways through the hub, over the serial line
+    connections Hbs {
+      hbsFileSend.comOut -> hbsHub.packetIn[1]
+      hbsHub.credit -> hbsFileSend.Run
+      hbsHub.packetOut[1] -> hbsFileReceive.comIn
+      hbsHub.uartSend -> hbsUart.$send
+      hbsUart.$recv -> hbsHub.uartRecv
+      hbsUart.ready -> hbsHub.uartReady
+      hbsUart.lost -> hbsHub.uartLost
     }
   }
 }

@@ -1,0 +1,59 @@
+module Hbs {
+
+  @ The Helicopter Base Station (HBS), the rover's co-processor. The ground reaches it
+  @ through the RCE: commands relayed by the RCE's hub, events and telemetry relayed back.
+  deployment topology Hbs {
+
+    instance cmdDisp
+    instance eventManager
+    instance tlmChan
+    instance prmDb
+    instance simTime
+    instance rateGroupDriver
+    instance rateGroup1
+    instance rateGroup2
+    instance fileUplink
+    instance fileDownlink
+    instance textLogger
+    instance rceHub
+    instance rceUart
+
+    command connections instance cmdDisp
+    event connections instance eventManager
+    telemetry connections instance tlmChan
+    param connections instance prmDb
+    time connections instance simTime
+    text event connections instance textLogger
+
+    connections RateGroups {
+      rateGroupDriver.CycleOut[0] -> rateGroup1.CycleIn
+      rateGroupDriver.CycleOut[1] -> rateGroup2.CycleIn
+      rateGroup1.RateGroupMemberOut[0] -> tlmChan.Run
+      rateGroup2.RateGroupMemberOut[0] -> eventManager.run
+      rateGroup2.RateGroupMemberOut[1] -> rceHub.run
+    }
+
+    @ Commands relayed from the RCE go into the dispatcher; its answers go back
+    connections RelayedCommands {
+      rceHub.cmdOut -> cmdDisp.seqCmdBuff[0]
+      cmdDisp.seqCmdStatus[0] -> rceHub.cmdStatusIn
+    }
+
+    @ Events, telemetry and files to the RCE; files from it
+    connections Hub {
+      eventManager.PktSend -> rceHub.packetIn[0]
+      tlmChan.PktSend -> rceHub.packetIn[0]
+      fileDownlink.comOut -> rceHub.packetIn[1]
+      rceHub.credit -> fileDownlink.Run
+      rceHub.packetOut[1] -> fileUplink.comIn
+    }
+
+    @ The serial line
+    connections Uart {
+      rceHub.uartSend -> rceUart.$send
+      rceUart.$recv -> rceHub.uartRecv
+      rceUart.ready -> rceHub.uartReady
+      rceUart.lost -> rceHub.uartLost
+    }
+  }
+}
