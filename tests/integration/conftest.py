@@ -1,7 +1,8 @@
-"""Integration tests against the real fprime-gds and the Python Rce deployment.
+"""Integration tests against the real fprime-gds and the Python system (RCE + HBS).
 
-A session fixture starts `fprime-gds -n` on loopback and the deployment process
-(`build-artifacts/Rce/bin/Rce`), then points fprime-gds's own pytest plugin (fixture
+A session fixture starts `fprime-gds -n` on loopback with the merged Sim dictionary and the
+system process (`build-artifacts/Sim/bin/Sim`: the RCE linked to the GDS, the HBS behind it
+over the simulated serial line), then points fprime-gds's own pytest plugin (fixture
 `fprime_test_api`) at them by filling in the plugin's command-line options.
 `--fsw-framing` (declared in the root conftest.py) selects the framing (the default run uses CCSDS; a test runs the
 suite again with the legacy fprime framing).
@@ -19,7 +20,8 @@ from Ground.session import GdsSession
 @pytest.fixture(scope="session")
 def gds(request, tmp_path_factory):
     workdir = tmp_path_factory.mktemp("gds")
-    session = GdsSession("Rce", workdir=workdir, framing=request.config.getoption("--fsw-framing"),
+    # The whole system: the RCE with the GDS link, the HBS behind it, the merged dictionary.
+    session = GdsSession("Sim", workdir=workdir, framing=request.config.getoption("--fsw-framing"),
                          launch_app=False)
     session.start()
     session.start_deployment()
