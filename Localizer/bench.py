@@ -167,16 +167,24 @@ def _peak_memory(orbital: Any, ortho: Any, prior: tuple[float, float]) -> dict[s
     with tempfile.TemporaryDirectory() as d:
         save_map_package(Path(d) / "map.lmap", orbital)
         save_orthomosaic(Path(d) / "ortho.npz", ortho)
-        code = ("import resource, sys; from Localizer.mappackage import load_map_package; "
-                "from Localizer.orthoio import load_orthomosaic; from Localizer import match; "
-                "r0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss; "
-                f"m = load_map_package(sys.argv[1]); o = load_orthomosaic(sys.argv[2]); "
-                f"match(m, o, prior={tuple(prior)!r}, search_radius_m=100.0); "
-                "print(r0, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+        # VmHWM (peak RSS of this address space) rather than ru_maxrss, which
+        # Linux carries over from the parent across exec
+        code = ("import sys\n"
+                "def hwm():\n"
+                "    for line in open('/proc/self/status'):\n"
+                "        if line.startswith('VmHWM:'):\n"
+                "            return float(line.split()[1]) / 1024.0\n"
+                "from Localizer.mappackage import load_map_package\n"
+                "from Localizer.orthoio import load_orthomosaic\n"
+                "from Localizer import match\n"
+                "r0 = hwm()\n"
+                "m = load_map_package(sys.argv[1]); o = load_orthomosaic(sys.argv[2])\n"
+                f"match(m, o, prior={tuple(prior)!r}, search_radius_m=100.0)\n"
+                "print(r0, hwm())\n")
         root = Path(__file__).resolve().parent.parent
         p = subprocess.run([sys.executable, "-c", code, str(Path(d) / "map.lmap"), str(Path(d) / "ortho.npz")],
                            capture_output=True, text=True, cwd=root, check=True)
-    r0, r1 = (float(x) / 1024.0 for x in p.stdout.split())
+    r0, r1 = (float(x) for x in p.stdout.split())
     return {"match_100m_peak_rss_mb": r1, "after_imports_rss_mb": r0, "map_shape": list(orbital.shape)}
 
 

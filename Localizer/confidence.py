@@ -46,19 +46,19 @@ def assess(surface: np.ndarray, i: int, j: int, res_m: float,
     s0 = float(surface[i, j])
     med = float(np.median(surface[finite]))
     spread = med - s0
-    yy, xx = np.indices(surface.shape)
-    dist = np.hypot(yy - i, xx - j) * res_m
-    outside = finite & (dist > model.exclusion_m)
+    yy, xx = np.ogrid[:surface.shape[0], :surface.shape[1]]
+    dist2 = ((yy - i) ** 2 + (xx - j) ** 2).astype(np.float64)  # pixels^2
+    outside = finite & (dist2 > (model.exclusion_m / res_m) ** 2)
     s2 = float(surface[outside].min()) if outside.any() else med
     if not spread > 0:
-        return Confidence(0.0, True, float(dist[finite].max()), s2, float("nan"))
+        return Confidence(0.0, True, float(np.sqrt(dist2[finite].max())) * res_m, s2, float("nan"))
     quality = float(np.clip((s2 - s0) / spread, 0.0, 1.0))
     basin = finite & (surface <= s0 + model.width_level * spread)
     labels, _ = ndimage.label(basin)
-    width_m = float(np.sqrt((labels == labels[i, j]).sum() / np.pi) * res_m)
+    width_m = float(np.sqrt(np.count_nonzero(labels == labels[i, j]) / np.pi) * res_m)
     uncertainty = model.floor_m + model.width_gain * width_m
     ambiguous = quality < model.ambiguity_threshold
     if ambiguous:
         rivals = finite & (surface <= s0 + model.ambiguity_threshold * spread)
-        uncertainty = max(uncertainty, float(dist[rivals].max()) + model.floor_m)
+        uncertainty = max(uncertainty, float(np.sqrt(dist2[rivals].max())) * res_m + model.floor_m)
     return Confidence(quality, bool(ambiguous), float(uncertainty), s2, width_m)
