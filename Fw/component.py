@@ -107,6 +107,8 @@ class ComponentBase:
                                          for pid, p in self.SPEC.params.items()}
         self._thread_wakeup = None
         self.halted = False
+        # Special ports by role, looked up on every event and telemetry write.
+        self._roles = {p.role: p.name for p in self.SPEC.ports.values() if p.role}
 
     # ------------------------------------------------------------------ wiring
     def set_output(self, port: str, num: int, target: Callable) -> None:
@@ -308,11 +310,16 @@ class ComponentBase:
         """Called after loadParameters (override to react)."""
 
     # ------------------------------------------------------------ time, events
+    def _special(self, role: str):
+        """The target connected to a special output port (port 0), or None."""
+        name = self._roles.get(role)
+        if name is None or self.halted:
+            return None
+        return self._out[name][0]
+
     def getTime(self) -> Time:
-        port = self.SPEC.special_port("time")
-        if port is None or not self._is_connected(port.name, 0):
-            return Time()
-        return self._call_out(port.name, 0) or Time()
+        target = self._special("time")
+        return (target() if target is not None else None) or Time()
 
     def _log(self, event: EventSpec, values: tuple) -> None:
         if event.throttle is not None and self._throttled(event):
@@ -320,13 +327,13 @@ class ComponentBase:
         args = serialize_args(event.args, values, event.name)
         time = self.getTime()
         event_id = self.base_id + event.id
-        port = self.SPEC.special_port("log")
-        if port is not None and self._is_connected(port.name, 0):
-            self._call_out(port.name, 0, event_id, time, event.severity, args)
-        text_port = self.SPEC.special_port("log_text")
-        if text_port is not None and self._is_connected(text_port.name, 0):
-            text = format_event(event.format, event.args, list(values))
-            self._call_out(text_port.name, 0, event_id, time, event.severity, text)
+        target = self._special("log")
+        if target is not None:
+            target(event_id, time, event.severity, args)
+        target = self._special("log_text")
+        if target is not None:
+            target(event_id, time, event.severity,
+                   format_event(event.format, event.args, list(values)))
 
     def _throttled(self, event: EventSpec) -> bool:
         state = self._throttle.setdefault(event.id, [0, None])
@@ -350,10 +357,9 @@ class ComponentBase:
         if channel.on_change and self._tlm_last.get(channel.id) == data:
             return
         self._tlm_last[channel.id] = data
-        port = self.SPEC.special_port("tlm")
-        if port is None or not self._is_connected(port.name, 0):
-            return
-        self._call_out(port.name, 0, self.base_id + channel.id, time or self.getTime(), data)
+        target = self._special("tlm")
+        if target is not None:
+            target(self.base_id + channel.id, time or self.getTime(), data)
 
 
 def _make_output(port: PortSpec):

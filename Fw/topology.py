@@ -149,6 +149,16 @@ class Deployment:
         for component in self.instances.values():
             component.halt()
 
+    def tap(self, instance: str, port: str, num: int, observer) -> None:
+        """Calls observer(*args) on every call of an output port, before its target (if any)."""
+        component = self.instances[instance]
+        target = component._out[port][num]
+
+        def tapped(*args):
+            observer(*args)
+            return target(*args) if target is not None else None
+        component.set_output(port, num, tapped)
+
     def command(self, mnemonic: str, *args, cmd_seq: int = 0) -> None:
         """Sends a command straight to its component (for in-process tests and dry runs)."""
         instance, _, command = mnemonic.rpartition(".")

@@ -7,7 +7,7 @@ import pytest
 
 from Drv.SimUart.link import LinkFaults
 from Fw.runtime import US_PER_S
-from tests.sim_helpers import SimHarness
+from Ground.simulation import SimulatedSystem as SimHarness
 
 
 @pytest.fixture

@@ -37,6 +37,7 @@ class System:
             hbs_boot_s = settings.get("link", "hbs_boot_s") if settings else DEFAULT_HBS_BOOT_S
         self.hbs_boot_s = hbs_boot_s
         rate = link_rate or (settings.get("link", "rate_bytes_per_s") if settings else 10_000)
+        self.link_rate = rate
         self.link = SerialLink(runtime, rate, faults=faults or LinkFaults(), seed=seed)
         self.rce = Deployment("Rce", runtime, settings=settings, storage=self.storage_root / "Rce",
                               options={"ground_link": ground_link})

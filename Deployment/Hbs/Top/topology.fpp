@@ -28,9 +28,10 @@ module Hbs {
     connections RateGroups {
       rateGroupDriver.CycleOut[0] -> rateGroup1.CycleIn
       rateGroupDriver.CycleOut[1] -> rateGroup2.CycleIn
-      rateGroup1.RateGroupMemberOut[0] -> tlmChan.Run
-      rateGroup2.RateGroupMemberOut[0] -> eventManager.run
-      rateGroup2.RateGroupMemberOut[1] -> rceHub.run
+      # Telemetry at 1 Hz: it shares the 10 KB/s serial line with the images
+      rateGroup2.RateGroupMemberOut[0] -> tlmChan.Run
+      rateGroup2.RateGroupMemberOut[1] -> eventManager.run
+      rateGroup2.RateGroupMemberOut[2] -> rceHub.run
     }
 
     @ Commands relayed from the RCE go into the dispatcher; its answers go back

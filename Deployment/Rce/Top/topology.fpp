@@ -35,10 +35,10 @@ module Rce {
     connections RateGroups {
       rateGroupDriver.CycleOut[0] -> rateGroup1.CycleIn
       rateGroupDriver.CycleOut[1] -> rateGroup2.CycleIn
-      rateGroup1.RateGroupMemberOut[0] -> tlmChan.Run
-      rateGroup1.RateGroupMemberOut[1] -> fileDownlink.Run
-      rateGroup2.RateGroupMemberOut[0] -> eventManager.run
-      rateGroup2.RateGroupMemberOut[1] -> hbsHub.run
+      rateGroup1.RateGroupMemberOut[0] -> fileDownlink.Run
+      rateGroup2.RateGroupMemberOut[0] -> tlmChan.Run
+      rateGroup2.RateGroupMemberOut[1] -> eventManager.run
+      rateGroup2.RateGroupMemberOut[2] -> hbsHub.run
     }
 
     @ The sequencer sends its commands through the dispatcher's second command source

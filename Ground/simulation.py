@@ -1,4 +1,6 @@
-"""The whole system (RCE + HBS + serial line) in virtual time, observed as the ground would."""
+"""The whole system (RCE + HBS + serial line) in virtual time, commanded and observed as the
+ground would: commands go in as packets to the RCE's dispatcher, and what the RCE would
+downlink is decoded (Ground.downlink). Used by the sequence dry run and the system tests."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -11,8 +13,9 @@ from Ground.commands import command_table
 from Ground.downlink import DownlinkRecorder
 
 
-class SimHarness:
-    def __init__(self, storage: Path, *, link_rate=None, faults=None, seed=0, hbs_boot_s=None):
+class SimulatedSystem:
+    def __init__(self, storage: Path, *, link_rate: int | None = None,
+                 faults: LinkFaults | None = None, seed: int = 0, hbs_boot_s: float | None = None):
         settings = load_settings().with_overrides(gds={"framing": "fprime"})
         self.runtime = Runtime()
         self.system = System(self.runtime, settings=settings, storage_root=storage,
