@@ -76,7 +76,9 @@ def error_scatter(records: list[dict[str, Any]], path: Path) -> None:
     _save(fig, path)
 
 
-def score_surfaces(path: Path, search_radius_m: float = 30.0) -> None:
+def score_surfaces(path: Path, search_radius_m: float = 30.0, zoom_m: float = 10.0) -> None:
+    """Similarity over the central +-zoom_m of the disk (the census peak is one pixel wide,
+    invisible at full-disk scale); the colour scale spans the whole disk."""
     from . import match
     from .synthetic import make_case
     kinds = ("rocky", "plains", "dunes")
@@ -92,16 +94,20 @@ def score_surfaces(path: Path, search_radius_m: float = 30.0) -> None:
             # bright = high similarity, as in the paper: rescale the cost to [0, 1]
             lo, hi = np.nanmin(s), np.nanpercentile(s, 99)
             sim = np.where(fin, 1 - (s - lo) / max(hi - lo, 1e-12), np.nan)
-            ext = r.search_radius_m
+            ext = (s.shape[0] // 2 + 0.5) * r.surface_res_m
             ax = axes[i, j]
-            ax.imshow(sim, cmap="inferno", extent=(-ext, ext, -ext, ext), vmin=0, vmax=1)
+            ax.imshow(sim, cmap="inferno", extent=(-ext, ext, -ext, ext), vmin=0, vmax=1,
+                      interpolation="nearest")
             tx = case.truth[0] - r.surface_center[0]
             ty = case.truth[1] - r.surface_center[1]
-            ax.plot(tx, ty, "c+", ms=12, mew=1.5)
+            ax.plot(tx, ty, "o", mfc="none", mec="c", ms=14, mew=1.2)
+            ax.set_xlim(tx - zoom_m, tx + zoom_m)
+            ax.set_ylim(ty - zoom_m, ty + zoom_m)
             ax.set_title(f"{kind}: {m} (appearance only)")
             ax.set_xlabel("east offset (m)")
             ax.set_ylabel("north offset (m)")
-    fig.suptitle("Similarity over the search disk, bright = high; + = truth (cf. paper Fig. 8)")
+    fig.suptitle(f"Similarity within {zoom_m:g} m of the truth (circle), bright = high, colour scale over the "
+                 f"whole {search_radius_m:g} m disk (cf. paper Fig. 8)")
     _save(fig, path)
 
 
