@@ -201,6 +201,8 @@ class ComponentBase:
                 # F Prime's hook takes the port's own arguments: (portNum, *args).
                 if message[0] == "port":
                     hook(message[2], *message[3])
+                elif message[0] == "internal":
+                    hook(*message[2])
                 else:
                     hook(*message[2:])
         elif not ok:

@@ -1,14 +1,5 @@
 module Svc {
 
-  @ An accepted event on its way to the event manager's thread. Its own port type (not
-  @ Fw.Log) so that topology event patterns find exactly one event input, LogRecv.
-  port EventManagerQueue(
-    $id: FwEventIdType @< Event id
-    ref timeTag: Fw.Time @< Time tag
-    $severity: Fw.LogSeverity @< Severity
-    ref args: Fw.LogBuffer @< Serialized arguments
-  )
-
   @ Receives the events of all components, filters them and sends them as LOG packets
   active component EventManager {
 
@@ -39,10 +30,14 @@ module Svc {
     @ Event input port: filters in the caller, then queues the event for the thread
     sync input port LogRecv: Fw.Log
 
-    @ Queue of accepted events, drained by the component's thread. Stands in for F Prime's
-    @ internal port loqQueue (the framework does not model internal ports): connect nothing
-    @ to it. A full queue drops the event and counts it (EventsDropped).
-    async input port loqQueue: EventManagerQueue hook
+    @ Queue of accepted events, drained by the component's thread. A full queue drops the
+    @ event and counts it (EventsDropped).
+    internal port loqQueue(
+      $id: FwEventIdType @< Event id
+      timeTag: Fw.Time @< Time tag
+      $severity: Fw.LogSeverity @< Severity
+      args: Fw.LogBuffer @< Serialized arguments
+    ) hook
 
     @ Packet send port (LOG packets)
     output port PktSend: Fw.Com

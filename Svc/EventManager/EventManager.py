@@ -57,17 +57,16 @@ class EventManager(EventManagerComponentBase):
                 return
             if id in self.filtered_ids:
                 return
-        self.loqQueue_handlerBase(0, id, timeTag, severity, bytes(args))
+        self.loqQueue_internalInterfaceInvoke(id, timeTag, severity, bytes(args))
         if severity == "FATAL" and self.isConnected_FatalAnnounce_OutputPort(0):
             self.FatalAnnounce_out(0, id)
 
-    def loqQueue_handler(self, portNum: int, id: int, timeTag: Time, severity: str,
-                         args: bytes) -> None:
+    def loqQueue_internalInterfaceHandler(self, id: int, timeTag: Time, severity: str,
+                                          args: bytes) -> None:
         if self.isConnected_PktSend_OutputPort(0):
             self.PktSend_out(0, build_event(id, timeTag, args), 0)
 
-    def loqQueue_overflowHook(self, portNum: int, id: int, timeTag: Time, severity: str,
-                              args: bytes) -> None:
+    def loqQueue_overflowHook(self, id: int, timeTag: Time, severity: str, args: bytes) -> None:
         # Reporting the loss with an event would need the full queue itself: count it instead.
         self.events_dropped = (self.events_dropped + 1) & 0xFFFFFFFF
 
