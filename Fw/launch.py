@@ -13,20 +13,13 @@ from pathlib import Path
 
 from Fw.runtime import Runtime
 from Fw.settings import SettingsError, load_settings
-from Fw.topology import Deployment
+from Fw.topology import Deployment, optional_module
 
 
 def composition(name: str):
     """The System class of Deployment/<name>/system.py, or None for an FPP deployment."""
-    import importlib
-    module_name = f"Deployment.{name}.system"
-    try:
-        module = importlib.import_module(module_name)
-    except ModuleNotFoundError as error:
-        if error.name != module_name:
-            raise
-        return None
-    return module.System
+    module = optional_module(f"Deployment.{name}.system")
+    return None if module is None else module.System
 
 
 def parse_args(name: str, argv: list[str] | None):

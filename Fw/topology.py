@@ -45,6 +45,16 @@ def implementation_class(model: fpp.Model, component_symbol) -> type:
     return cls
 
 
+def optional_module(module_name: str):
+    """The module, or None if it does not exist (an error inside it still raises)."""
+    try:
+        return importlib.import_module(module_name)
+    except ModuleNotFoundError as error:
+        if error.name != module_name:
+            raise
+        return None
+
+
 def topology_symbol(model: fpp.Model, name: str):
     sym = model.lookup(f"{name}.{name}", kind=fpp.Symbol.Topology) or \
         model.lookup(name, kind=fpp.Symbol.Topology)
@@ -108,14 +118,9 @@ class Deployment:
 
     def configure(self) -> None:
         """Runs the deployment's own configure(deployment) hook, if it has one."""
-        module_name = f"Deployment.{self.name}.Top.{self.name}Topology"
-        try:
-            module = importlib.import_module(module_name)
-        except ModuleNotFoundError as error:
-            if error.name != module_name:
-                raise
-            return
-        module.configure(self)
+        module = optional_module(f"Deployment.{self.name}.Top.{self.name}Topology")
+        if module is not None:
+            module.configure(self)
 
     def start(self) -> None:
         """configureTopology, regCommands, loadParameters, startTasks — in F Prime's order."""
