@@ -181,3 +181,43 @@ def test_active_thread_dispatches_in_virtual_time():
     assert k.calls == []
     runtime.run_for(seconds(0.6))
     assert k.calls == [("async", 1)]
+
+
+# --------------------------------------------------------------- fuzzing
+from hypothesis import given, settings as hyp_settings, strategies as st  # noqa: E402
+
+from Fw.packets import build_command  # noqa: E402
+from Svc.CmdDispatcher.CmdDispatcher import CmdDispatcher  # noqa: E402
+
+
+@hyp_settings(derandomize=True, max_examples=300, deadline=None)
+@given(st.sampled_from(["SET_POSE", "TYPES", "GUARDED"]), st.binary(max_size=80))
+def test_command_decoder_answers_every_argument_buffer(command, args):
+    """Any bytes as a command's arguments: exactly one response, never an exception."""
+    t = tester_for(Kitchen(queue_depth=8))
+    t.sendRawCmd(t.opcode(command), 1, args)
+    t.dispatchAll()
+    t.assert_cmd_response_size(1)
+    assert t.cmd_responses[0].response in ("OK", "FORMAT_ERROR", "EXECUTION_ERROR")
+
+
+@hyp_settings(derandomize=True, max_examples=300, deadline=None)
+@given(st.one_of(st.binary(max_size=40),
+                 st.builds(lambda op, a: build_command(op, a),
+                           st.integers(0x100, 0x104), st.binary(max_size=50))))
+def test_dispatcher_survives_any_packet(packet):
+    t = tester_for(CmdDispatcher("cmdDisp", 0x100, queue_depth=8))
+    for local in t.spec.commands:
+        t.invoke_to_compCmdReg(0, 0x100 + local)
+    # Route the dispatcher's commands back into itself, as the topology does.
+    t.component.set_output("compCmdSend", 0, t.component.input_entry("CmdDisp", 0))
+    t.component.set_output("CmdStatus", 0, t.component.input_entry("compCmdStat", 0))
+    t.invoke_to_seqCmdBuff(0, packet, 5)
+    t.dispatchAll()
+    # Every packet is answered: a completion or error report (CMD_CLEAR_TRACKING may forget
+    # its own source, so the status port alone is not enough).
+    assert any(t.events_named(name) for name in (
+        "OpCodeCompleted", "OpCodeError", "MalformedCommand", "InvalidCommand"))
+    t.sendCmd_CMD_NO_OP(9)
+    t.dispatchAll()
+    assert t.events_named("NoOpReceived")
