@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import struct
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 
@@ -51,11 +51,25 @@ class Codec:
                 f"only {max(0, len(buf) - offset)} left")
 
 
-class IntCodec(Codec):
-    def __init__(self, name: str):
+class _NumberCodec(Codec):
+    """A fixed-size number packed with struct (validate is the subclass's)."""
+
+    def __init__(self, name: str, fmt: str):
         self.name = name
-        self._struct = struct.Struct(_INT_FORMATS[name])
+        self._struct = struct.Struct(fmt)
         self.size = self._struct.size
+
+    def serialize(self, value, what="value"):
+        return self._struct.pack(self.validate(value, what))
+
+    def deserialize(self, buf, offset=0, what="value"):
+        self._need(buf, offset, self.size, what)
+        return self._struct.unpack_from(buf, offset)[0], offset + self.size
+
+
+class IntCodec(_NumberCodec):
+    def __init__(self, name: str):
+        super().__init__(name, _INT_FORMATS[name])
         bits = self.size * 8
         if name.startswith("U"):
             self.low, self.high = 0, (1 << bits) - 1
@@ -73,13 +87,6 @@ class IntCodec(Codec):
                 f"{what}: {value} is out of range for {self.name} [{self.low}, {self.high}]")
         return value
 
-    def serialize(self, value, what="value"):
-        return self._struct.pack(self.validate(value, what))
-
-    def deserialize(self, buf, offset=0, what="value"):
-        self._need(buf, offset, self.size, what)
-        return self._struct.unpack_from(buf, offset)[0], offset + self.size
-
     @property
     def default(self):
         return 0
@@ -96,11 +103,9 @@ class IntCodec(Codec):
         return str(value)
 
 
-class FloatCodec(Codec):
+class FloatCodec(_NumberCodec):
     def __init__(self, name: str):
-        self.name = name
-        self._struct = struct.Struct(">f" if name == "F32" else ">d")
-        self.size = self._struct.size
+        super().__init__(name, ">f" if name == "F32" else ">d")
 
     def validate(self, value, what="value"):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -109,13 +114,6 @@ class FloatCodec(Codec):
         if self.name == "F32" and math.isfinite(value) and abs(value) > 3.4028234663852886e38:
             raise SerializationError(f"{what}: {value} is out of range for F32")
         return value
-
-    def serialize(self, value, what="value"):
-        return self._struct.pack(self.validate(value, what))
-
-    def deserialize(self, buf, offset=0, what="value"):
-        self._need(buf, offset, self.size, what)
-        return self._struct.unpack_from(buf, offset)[0], offset + self.size
 
     @property
     def default(self):
