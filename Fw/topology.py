@@ -107,14 +107,24 @@ class Deployment:
                 dst = c.to.port
                 record = ConnectionRecord(
                     src.interface_instance.unqualified_name, src.port_instance.unqualified_name,
-                    topology.get_port_number(src.port_instance, c) or 0,
+                    self._port_number(topology, src, c),
                     dst.interface_instance.unqualified_name, dst.port_instance.unqualified_name,
-                    topology.get_port_number(dst.port_instance, c) or 0)
+                    self._port_number(topology, dst, c))
                 source = self.instances[record.source]
                 target = self.instances[record.target]
                 source.set_output(record.source_port, record.source_num,
                                   target.input_entry(record.target_port, record.target_num))
                 self.connections.append(record)
+
+    def _port_number(self, topology, end, connection) -> int:
+        number = topology.get_port_number(end.port_instance, connection)
+        if number is None:
+            if end.port_instance.array_size > 1:
+                # FPP left it to us: guessing would wire a component to another's port.
+                raise TopologyError(f"{self.name}: connection at {end.qualified_name} has no "
+                                    f"port number ({connection.from_.loc.display})")
+            number = 0
+        return number
 
     def configure(self) -> None:
         """Runs the deployment's own configure(deployment) hook, if it has one."""

@@ -85,3 +85,15 @@ def test_connection_failure_is_an_event():
 def test_refuses_non_loopback_address():
     with pytest.raises(ValueError, match="loopback"):
         TcpClient("comDriver").configure("10.0.0.1", 50000)
+
+
+def test_reconnect_interval_parameter():
+    client = TcpClient("comDriver", 0xC00)
+    t = tester_for(client)
+    t.paramSet_RECONNECT_INTERVAL_MS(750)
+    client.loadParameters()
+    assert client.reconnect_interval_s == 0.75
+    t.assert_events_ReconnectIntervalSet(0, 750)
+    t.sendCmd_RECONNECT_INTERVAL_MS_PRM_SET(1, 100)
+    assert client.reconnect_interval_s == 0.1
+    t.assert_cmd_response(0, t.opcode("RECONNECT_INTERVAL_MS_PRM_SET"), 1, "OK")
