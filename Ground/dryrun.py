@@ -14,16 +14,17 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import os
 import shutil
 import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
-from Fw.runtime import US_PER_S, seconds
+from Fw.runtime import US_PER_S
 from Fw.types import SerializationError
 from Ground.build import BuildError, build, dictionary_path
 
@@ -42,19 +43,6 @@ class Line:
     useconds: int
     mnemonic: str
     args: list
-
-
-@dataclass
-class Step:
-    record: int
-    line: int
-    mnemonic: str
-    args: list
-    sent_s: float | None = None
-    completed_s: float | None = None
-    response: str | None = None
-    link_busy_s: float = 0.0
-    events: list = field(default_factory=list)
 
 
 # ---------------------------------------------------------------------- validation
@@ -135,111 +123,38 @@ class Progress:
 def run(binary: Path, lines: list[Line], *, link_rate: int | None, timeout_s: float,
         stage: list[tuple[Path, str]], progress: bool) -> dict:
     from Ground.simulation import SimulatedSystem
+    from Ground.timeline import Timeline
     wall_start = time.perf_counter()
+    # The timeline shows every event; the deployments' console logger would repeat them.
+    logging.getLogger("fsw.events").setLevel(logging.CRITICAL + 1)
     with tempfile.TemporaryDirectory(prefix="dryrun-") as tmp:
         sim = SimulatedSystem(Path(tmp), link_rate=link_rate)
-        system, rce = sim.system, sim.system.rce
-        rce["cmdSeq"].configure(timeout_s=timeout_s)
-        for src, dest in stage:
-            target = Path(tmp) / "Rce" / dest.lstrip("/")
+        sim.system.rce["cmdSeq"].configure(timeout_s=timeout_s)
+        rce_storage = Path(tmp) / "Rce"
+        for src, dest in stage + [(binary, f"seq/{binary.name}")]:
+            target = rce_storage / dest.lstrip("/")
             target.parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(src, target)
-        (Path(tmp) / "Rce" / "seq").mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(binary, Path(tmp) / "Rce" / "seq" / binary.name)
-
-        epoch = system.runtime.epoch_us
-        now_s = lambda: system.runtime.now_us / US_PER_S
-        uart = rce["hbsUart"]
-        rate = system.link_rate
-        steps: list[Step] = []
-        done = {}
-
-        def line_bytes() -> int:
-            total = system.link.stats(uart).bytes_offered
-            if system.hbs is not None:
-                total += system.link.stats(system.hbs["rceUart"]).bytes_offered
-            return total
-
-        def on_send(data: bytes, context: int) -> None:
-            index = len(steps)
-            line = lines[index] if index < len(lines) else None
-            steps.append(Step(index, line.number if line else 0, line.mnemonic if line else "?",
-                              line.args if line else [], sent_s=now_s()))
-            steps[-1]._bytes = line_bytes()
-
-        def on_response(opcode: int, cmd_seq: int, response: str) -> None:
-            for step in steps:
-                if step.completed_s is None:
-                    step.completed_s = now_s()
-                    step.response = response
-                    step.link_busy_s = (line_bytes() - step._bytes) / rate
-                    break
-
-        def on_done(opcode: int, cmd_seq: int, response: str) -> None:
-            done["response"] = response
-
-        rce.tap("cmdSeq", "comCmdOut", 0, on_send)
-        rce.tap("cmdDisp", "seqCmdStatus", 1, on_response)
-        rce["cmdSeq"].set_output("seqDone", 0, on_done)
+        timeline = Timeline(sim, lines)
         sim.run(1)  # let both deployments finish starting up
         sim.command("Rce.cmdSeq.CS_RUN", f"/seq/{binary.name}", "WAIT")
+        limit = timeline.now_s() + _longest_plan_s(lines, timeout_s, sim.runtime.epoch_us)
         bar = Progress(progress, len(lines))
-        # The longest the plan can take: its waits plus a timeout per command.
-        waits = sum(line.seconds + line.useconds / US_PER_S for line in lines if line.relative)
-        limit = now_s() + waits + (timeout_s + 5) * (len(lines) + 1)
-        absolute = [line.seconds + line.useconds / US_PER_S - epoch / US_PER_S
-                    for line in lines if not line.relative]
-        if absolute:
-            limit = max(limit, max(absolute) + (timeout_s + 5) * (len(lines) + 1))
-        step_s = 1.0
-        while "response" not in done and now_s() < limit:
-            sim.run(step_s)
-            bar.update(sum(1 for s in steps if s.completed_s is not None), now_s())
-        bar.update(sum(1 for s in steps if s.completed_s is not None), now_s(), final=True)
+        while timeline.finished is None and timeline.now_s() < limit:
+            sim.run(1.0)
+            bar.update(timeline.completed, timeline.now_s())
+        bar.update(timeline.completed, timeline.now_s(), final=True)
         sim.run(2)  # let the last events come down
-        finished = done.get("response")
+        return timeline.report(binary.stem, time.perf_counter() - wall_start)
 
-        events = sim.recorder.events
-        # Each event belongs to the last command sent before it (the sequencer's own load
-        # event to the first); the dispatchers' bookkeeping events are left out.
-        for e in events:
-            t = (e.time.microseconds - epoch) / US_PER_S
-            if e.name.endswith(("OpCodeDispatched", "OpCodeCompleted", "OpCodeRegistered")):
-                continue
-            # The command running at t, else the last one sent before t (between commands).
-            owner = next((s for s in steps if s.sent_s <= t <= (s.completed_s or t)), None)
-            if owner is None:
-                earlier = [s for s in steps if s.sent_s <= t]
-                owner = earlier[-1] if earlier else (steps[0] if steps else None)
-            if owner is not None:
-                owner.events.append({"t": round(t, 6), "name": e.name,
-                                     "severity": e.severity, "text": e.text})
-        stats_up = system.link.stats(uart)
-        stats_down = system.link.stats(system.hbs["rceUart"]) if system.hbs else None
-        report = {
-            "sequence": binary.stem,
-            "result": "completed" if finished == "OK" else (finished or "did not finish"),
-            "ok": finished == "OK" and all(s.response == "OK" for s in steps),
-            "simulated_s": round(now_s(), 3),
-            "wall_s": round(time.perf_counter() - wall_start, 3),
-            "link_rate_bytes_per_s": rate,
-            "link_busy_s": {"rce_to_hbs": round(stats_up.bytes_offered / rate, 3),
-                            "hbs_to_rce": round(stats_down.bytes_offered / rate, 3)
-                            if stats_down else None},
-            "commands": [],
-            "errors": [{"t": round((e.time.microseconds - epoch) / US_PER_S, 6), "name": e.name,
-                        "text": e.text} for e in events if e.severity in ("WARNING_HI", "FATAL")
-                       and ".cmdSeq." in e.name],
-        }
-        for step in steps:
-            d = asdict(step)
-            d.pop("_bytes", None)
-            report["commands"].append(d)
-        missing = len(lines) - len(steps)
-        if missing:
-            report["not_run"] = [{"line": line.number, "mnemonic": line.mnemonic}
-                                 for line in lines[len(steps):]]
-        return report
+
+def _longest_plan_s(lines: list[Line], timeout_s: float, epoch_us: int) -> float:
+    """The longest the plan can take: its waits (or absolute times) plus a timeout a command."""
+    margin = (timeout_s + 5) * (len(lines) + 1)
+    waits = sum(line.seconds + line.useconds / US_PER_S for line in lines if line.relative)
+    absolute = [line.seconds + line.useconds / US_PER_S - epoch_us / US_PER_S
+                for line in lines if not line.relative]
+    return max([waits] + absolute) + margin
 
 
 SHORT = {"FATAL": "FATAL", "WARNING_HI": "WARN_H", "WARNING_LO": "WARN_L", "COMMAND": "CMD",
@@ -250,6 +165,9 @@ def print_timeline(report: dict, out=None) -> None:
     out = out or sys.stdout
     print(f"Dry run of {report['sequence']}: {report['result']} "
           f"(t+{report['simulated_s']:,.1f} s simulated in {report['wall_s']:.2f} s)", file=out)
+    for e in report["before"]:
+        print(f"before the sequence: {e['t']:.3f} {SHORT[e['severity']]:<6} {e['name']}: "
+              f"{e['text']}", file=out)
     print(f"{'line':>4}  {'sent':>10}  {'done':>10}  {'link':>8}  result  command", file=out)
     for c in report["commands"]:
         sent = f"{c['sent_s']:10.3f}" if c["sent_s"] is not None else " " * 10
