@@ -163,7 +163,7 @@ class ComponentBase:
 
     def _thread(self):
         while not self.halted:
-            while len(self.queue) and self.dispatch_one():
+            while len(self.queue) and self.runtime.guarded(self.name, self.dispatch_one) is not False:
                 pass
             self._thread_wakeup = self.runtime.event()
             yield self._thread_wakeup
@@ -232,7 +232,16 @@ class ComponentBase:
         if command.param is not None:
             self._param_command(command, op_code, cmd_seq, values)
             return
-        getattr(self, f"{command.name}_cmdHandler")(op_code, cmd_seq, *values)
+        handler = getattr(self, f"{command.name}_cmdHandler")
+        if self.runtime is None or not self.runtime.keep_running:
+            handler(op_code, cmd_seq, *values)
+            return
+        try:
+            handler(op_code, cmd_seq, *values)
+        except Exception as error:  # noqa: BLE001 - a live deployment answers and runs on
+            self.runtime.faults.append((f"{self.name}.{command.name}", error))
+            log.exception("%s: %s failed", self.name, command.name)
+            self.cmdResponse_out(op_code, cmd_seq, CMD_EXECUTION_ERROR)
 
     def send_command(self, op_code: int, cmd_seq: int, *values) -> None:
         """Runs a command with Python values (validated against the model), as a sequence would."""

@@ -10,6 +10,7 @@ scheduler's thread.
 from __future__ import annotations
 
 import collections
+import logging
 import threading
 from typing import Callable, Generator
 
@@ -17,6 +18,8 @@ import simpy
 import simpy.rt
 
 from Fw.time import TB_WORKSTATION_TIME, Time
+
+log = logging.getLogger("Fw.runtime")
 
 US_PER_S = 1_000_000
 
@@ -43,7 +46,7 @@ class Timer:
 class Runtime:
     def __init__(self, *, paced: bool = False, acceleration: float = 1.0,
                  epoch_s: int | None = None, time_base: int = TB_WORKSTATION_TIME,
-                 poll_us: int = 2_000):
+                 poll_us: int = 2_000, keep_running: bool | None = None):
         if acceleration <= 0:
             raise ValueError(f"acceleration must be positive, got {acceleration}")
         self.paced = paced
@@ -62,6 +65,21 @@ class Runtime:
         self._posted: collections.deque = collections.deque()
         self._poller_started = False
         self._stop = threading.Event()
+        # A live deployment survives a component's exception (logged, the rest runs on, as a
+        # flight computer would after an assert's reset of one task); a test run stops on it.
+        self.keep_running = paced if keep_running is None else keep_running
+        self.faults: list[tuple[str, BaseException]] = []
+
+    def guarded(self, where: str, callback: Callable, *args):
+        """Runs callback(*args); with keep_running, an exception is recorded and logged."""
+        if not self.keep_running:
+            return callback(*args)
+        try:
+            return callback(*args)
+        except Exception as error:  # noqa: BLE001 - any component fault must not stop the rest
+            self.faults.append((where, error))
+            log.exception("fault in %s (the deployment keeps running)", where)
+            return None
 
     # ------------------------------------------------------------------ clock
     @property
@@ -90,7 +108,7 @@ class Runtime:
         def fire(_event):
             if not timer.cancelled:
                 timer.fired = True
-                callback(*args)
+                self.guarded(getattr(callback, "__qualname__", "timer"), callback, *args)
         self.env.timeout(int(delay_us)).callbacks.append(fire)
         return timer
 
@@ -104,7 +122,7 @@ class Runtime:
             while not timer.cancelled:
                 yield self.env.timeout(int(period_us))
                 if not timer.cancelled:
-                    callback(*args)
+                    self.guarded(getattr(callback, "__qualname__", "timer"), callback, *args)
         self.env.process(loop())
         return timer
 
@@ -122,7 +140,7 @@ class Runtime:
             while True:
                 while self._posted:
                     callback, args = self._posted.popleft()
-                    callback(*args)
+                    self.guarded(getattr(callback, "__qualname__", "posted"), callback, *args)
                 yield self.env.timeout(self.poll_us)
         self.env.process(poller())
 

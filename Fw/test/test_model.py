@@ -76,3 +76,34 @@ def test_runtime_post_from_another_thread():
         if got:
             break
     assert got == [1]
+
+
+def test_live_runtime_survives_a_faulty_callback():
+    r = Runtime(keep_running=True)
+    ticks = []
+    r.after(seconds(1), lambda: 1 / 0)
+    r.every(seconds(1), lambda: ticks.append(r.now_us))
+    r.run_for(seconds(3))
+    assert len(ticks) >= 2 and isinstance(r.faults[0][1], ZeroDivisionError)
+
+
+def test_test_runtime_stops_on_a_fault():
+    r = Runtime()
+    r.after(seconds(1), lambda: 1 / 0)
+    with pytest.raises(ZeroDivisionError):
+        r.run_for(seconds(2))
+
+
+def test_live_component_answers_a_crashing_command():
+    from Fw.tester import tester_for
+    from Fw.test.kitchen import Kitchen
+
+    class Clumsy(Kitchen):
+        def GUARDED_cmdHandler(self, opCode, cmdSeq):
+            raise RuntimeError("handler bug")
+    t = tester_for(Clumsy(), Runtime(keep_running=True))
+    t.sendCmd_GUARDED(3)
+    t.assert_cmd_response(0, t.opcode("GUARDED"), 3, "EXECUTION_ERROR")
+    t.sendCmd_SET_POSE(4, {"position": [0.0, 0.0, 0.0], "heading": 0.0, "mode": "IDLE",
+                           "flags": [False, False]}, "ok")
+    t.assert_cmd_response(1, t.opcode("SET_POSE"), 4, "OK")
