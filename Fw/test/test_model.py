@@ -107,3 +107,13 @@ def test_live_component_answers_a_crashing_command():
     t.sendCmd_SET_POSE(4, {"position": [0.0, 0.0, 0.0], "heading": 0.0, "mode": "IDLE",
                            "flags": [False, False]}, "ok")
     t.assert_cmd_response(1, t.opcode("SET_POSE"), 4, "OK")
+
+
+def test_paced_runtime_follows_the_wall_clock_with_acceleration():
+    import time as wall
+    r = Runtime(paced=True, acceleration=20.0)
+    start = wall.monotonic()
+    r.run_for(seconds(2))           # 2 virtual seconds at 20x: about 0.1 s of wall time
+    elapsed = wall.monotonic() - start
+    assert 0.08 <= elapsed < 1.0
+    assert r.now_time().seconds >= 1_700_000_000   # live sessions tag with the wall clock
