@@ -104,3 +104,23 @@ def test_hbs_reboot_drops_state_keeps_storage(tmp_path):
     # The first command, sent while the HBS was down, is reported failed by the RCE hub.
     sim.run(70)
     assert sim.errored("Hbs.cmdDisp.CMD_NO_OP")
+
+
+def test_cut_line_mid_transfer_is_reported_and_leaves_no_file(sim):
+    data, _ = transfer(sim, 60_000)
+    sim.run(2)                      # part of the file is on its way
+    sim.system.link.cut()
+    sim.run(2)
+    sim.system.link.restore()
+    sim.run(15)
+    final = sim.system.storage_root / "Hbs" / "in" / "pano.bin"
+    assert not hbs_received(sim) and not final.exists()
+    names = {e.name for e in sim.recorder.events}
+    assert "Rce.hbsUart.LinkCut" in names and "Rce.hbsUart.LinkRestored" in names
+    # The HBS saw the gap in its received stream and its file uplink refused the file.
+    assert "Hbs.rceUart.DataLost" in names
+    assert any(n.startswith("Hbs.fileUplink.") and n != "Hbs.fileUplink.FileReceived"
+               for n in names)
+    # And the line works again afterwards.
+    sim.command("Hbs.cmdDisp.CMD_NO_OP")
+    assert sim.run_until(lambda: sim.completed("Hbs.cmdDisp.CMD_NO_OP"), 5)
