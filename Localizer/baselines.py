@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .fftcorr import Correlator
+from .fftcorr import Correlator, masked_moments
 
 
 def ncc_cost_surface(t: np.ndarray, tv: np.ndarray, m: np.ndarray, mv: np.ndarray, *,
@@ -18,15 +18,7 @@ def ncc_cost_surface(t: np.ndarray, tv: np.ndarray, m: np.ndarray, mv: np.ndarra
     """1 - masked normalised cross-correlation (Padfield's formulation) for every offset."""
     t = np.where(tv, t - t[tv].mean(), 0.0)
     m = np.where(mv, m - (m[mv].mean() if mv.any() else 0.0), 0.0)
-    corr = Correlator(t.shape, m.shape)
-    ft = np.conjugate(corr.spectra(np.stack([tv.astype(np.float64), t, t * t])))
-    fm = corr.spectra(np.stack([mv.astype(np.float64), m, m * m]))
-    n = np.rint(corr.inverse(ft[0] * fm[0]))
-    s_t = corr.inverse(ft[1] * fm[0])
-    s_t2 = corr.inverse(ft[2] * fm[0])
-    s_m = corr.inverse(ft[0] * fm[1])
-    s_m2 = corr.inverse(ft[0] * fm[2])
-    s_tm = corr.inverse(ft[1] * fm[1])
+    n, s_t, s_t2, s_m, s_m2, s_tm = masked_moments(t, tv, m, mv)
     with np.errstate(invalid="ignore", divide="ignore"):
         cov = s_tm - s_t * s_m / n
         var_t = s_t2 - s_t ** 2 / n

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .fftcorr import Correlator
+from .fftcorr import masked_moments
 
 
 def dem_rms_surface(t: np.ndarray, tv: np.ndarray, m: np.ndarray, mv: np.ndarray, *,
@@ -22,17 +22,7 @@ def dem_rms_surface(t: np.ndarray, tv: np.ndarray, m: np.ndarray, mv: np.ndarray
     t = np.where(tv, t - t[tv].mean(), 0.0)
     mm = m[mv].mean() if mv.any() else 0.0
     m = np.where(mv, m - mm, 0.0)
-    tvf, mvf = tv.astype(np.float64), mv.astype(np.float64)
-    corr = Correlator(t.shape, m.shape)
-    ft = corr.spectra(np.stack([tvf, t, t * t]))
-    fm = corr.spectra(np.stack([mvf, m, m * m]))
-    cft = np.conjugate(ft)
-    n = np.rint(corr.inverse(cft[0] * fm[0]))
-    s_t = corr.inverse(cft[1] * fm[0])
-    s_t2 = corr.inverse(cft[2] * fm[0])
-    s_m = corr.inverse(cft[0] * fm[1])
-    s_m2 = corr.inverse(cft[0] * fm[2])
-    s_tm = corr.inverse(cft[1] * fm[1])
+    n, s_t, s_t2, s_m, s_m2, s_tm = masked_moments(t, tv, m, mv)
     need = max(3.0, min_overlap * tv.sum())
     with np.errstate(invalid="ignore", divide="ignore"):
         ssd = s_m2 - 2 * s_tm + s_t2 - (s_m - s_t) ** 2 / n

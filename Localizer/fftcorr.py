@@ -71,3 +71,19 @@ def correlation_sum(templates: np.ndarray, images: np.ndarray, *, exact_bound: f
     images = images[None] if images.ndim == 2 else images
     c = Correlator(templates.shape[1:], images.shape[1:], exact_bound=exact_bound, workers=workers)
     return c.correlate_sum(c.template_spectra(templates), c.spectra(images))
+
+
+def masked_moments(t: np.ndarray, tv: np.ndarray, m: np.ndarray, mv: np.ndarray):
+    """The overlap sums every masked second-order measure needs, at every offset.
+
+    Returns (n, sum t, sum t^2, sum m, sum m^2, sum t*m) over the pixels valid in both the
+    template (t, valid tv) and the map (m, valid mv); t and m must be zero where invalid.
+    Six correlations from three spectra per image; n is rounded to the exact count.
+    """
+    corr = Correlator(t.shape, m.shape)
+    ft = np.conjugate(corr.spectra(np.stack([tv.astype(np.float64), t, t * t])))
+    fm = corr.spectra(np.stack([mv.astype(np.float64), m, m * m]))
+    n = np.rint(corr.inverse(ft[0] * fm[0]))
+    return (n, corr.inverse(ft[1] * fm[0]), corr.inverse(ft[2] * fm[0]),
+            corr.inverse(ft[0] * fm[1]), corr.inverse(ft[0] * fm[2]),
+            corr.inverse(ft[1] * fm[1]))
