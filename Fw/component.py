@@ -138,6 +138,9 @@ class ComponentBase:
         self.queue = (MessageQueue(queue_depth or self.DEFAULT_QUEUE_DEPTH)
                       if self.SPEC.kind != "passive" else None)
         self._tlm_last: dict[int, bytes] = {}
+        # The last value written to each "update on change" channel as given, when it is an
+        # int or a str: equal ones serialize the same, so a repeat costs one comparison.
+        self._tlm_last_value: dict[int, int | str] = {}
         self._throttle: dict[int, list] = {}
         self._params: dict[int, list] = {pid: [p.default, PARAM_UNINIT]
                                          for pid, p in self.SPEC.params.items()}
@@ -536,10 +539,18 @@ class ComponentBase:
 
     # --------------------------------------------------------------- telemetry
     def _tlm_write(self, channel, value, time: Time | None) -> None:
+        if channel.on_change:
+            kind = type(value)
+            if kind is int or kind is str:   # not float: 0.0 == -0.0, yet they serialize apart
+                previous = self._tlm_last_value.get(channel.id)
+                if type(previous) is kind and previous == value:
+                    return
         data = channel.codec.serialize(value, channel.name)
         last = self._tlm_last
-        if channel.on_change and last.get(channel.id) == data:
-            return
+        if channel.on_change:
+            if last.get(channel.id) == data:
+                return
+            self._tlm_last_value[channel.id] = value
         last[channel.id] = data
         target = self._special("tlm")
         if target is not None:

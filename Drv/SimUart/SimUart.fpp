@@ -19,6 +19,10 @@ module Drv {
     @ > 0), or the peer's stream restarted or went backwards (size 0)
     output port lost: Drv.ByteStreamLoss
 
+    @ Writes the counters' telemetry, at the rate group's pace (as F Prime's LinuxUartDriver
+    @ does from its run port): per frame it would cost more than the frame itself
+    sync input port run: Svc.Sched
+
     event port Log
     text event port LogText
     time get port Time

@@ -8,10 +8,11 @@ Receive: the wire's bytes go through a resynchronising deframer; good payloads l
 `recv` in stream order; bad frames and stray bytes are counted and reported, never
 delivered; a jump in the stream offset is reported on `lost`, as an event and as
 telemetry, so the layer above (file transfer with checksums and retries) knows.
+The counters go down as telemetry from `run` (a rate group), not per frame.
 """
 from __future__ import annotations
 
-from Fw.component import component_base
+from Fw.component import BUSY, UNTIL_INPUT, component_base
 from Utils.Framing.problems import Problem, ProblemReason
 
 from Drv.SimUart.wire import MAX_PAYLOAD, OFFSET_MODULUS, Chunk, UartDeframer, encode_frame
@@ -50,6 +51,7 @@ class SimUart(SimUartComponentBase):
         self.bytes_lost = 0
         self.send_retries = 0
         self.tx_high_water = 0
+        self._reported = self._counters()   # what the channels hold (nothing written yet)
 
     # ---------------------------------------------------------------- configure
     def configure(self, **kw) -> bool:
@@ -87,6 +89,7 @@ class SimUart(SimUartComponentBase):
         self._tx = tx
         self.carrier = not link.is_cut
         self._kick()
+        self.idle_changed()
 
     def carrier_changed(self, up: bool) -> None:
         """Called by the link (carrier detect) when the cable is cut or restored."""
@@ -96,7 +99,7 @@ class SimUart(SimUartComponentBase):
         # A frame interrupted by the cut can never complete; forget it now rather than
         # letting it wait for bytes (it is reported as truncated).
         self._deframer.reset()
-        self._write_rx_tlm()
+        self.idle_changed()
         if up:
             self.log_ACTIVITY_HI_LinkRestored()
         else:
@@ -107,7 +110,7 @@ class SimUart(SimUartComponentBase):
         chunks: list[Chunk] = self._deframer.feed(data)
         for chunk in chunks:
             self._accept(chunk)
-        self._write_rx_tlm()
+        self.idle_changed()   # the link calls this, not a port: the rate group must look again
 
     # -------------------------------------------------------------- receiving
     def _accept(self, chunk: Chunk) -> None:
@@ -149,13 +152,32 @@ class SimUart(SimUartComponentBase):
             self.frames_corrupted += 1
         self.log_WARNING_LO_FrameDropped(str(problem.reason)[:32], problem.detail[:128])
 
-    def _write_rx_tlm(self) -> None:
-        # Channels are "update on change": writing unchanged values costs nothing downstream.
-        self.tlmWrite_BytesReceived(self.bytes_received)
-        self.tlmWrite_FramesReceived(self.frames_received)
-        self.tlmWrite_FramesCorrupted(self.frames_corrupted)
-        self.tlmWrite_BytesDropped(self._deframer.stats.bytes_discarded)
-        self.tlmWrite_BytesLost(self.bytes_lost)
+    # --------------------------------------------------------------- telemetry
+    def _counters(self) -> tuple:
+        return (self.bytes_sent, self.bytes_received, self.frames_sent, self.frames_received,
+                self.frames_corrupted, self.bytes_dropped, self.bytes_lost, self.send_retries,
+                self.tx_high_water)
+
+    def run_handler(self, portNum: int, context: int) -> None:
+        counters = self._counters()
+        if counters == self._reported:
+            return   # the channels are "update on change": writing them again sends nothing
+        (bytes_sent, bytes_received, frames_sent, frames_received, frames_corrupted,
+         bytes_dropped, bytes_lost, send_retries, tx_high_water) = counters
+        self.tlmWrite_BytesSent(bytes_sent)
+        self.tlmWrite_BytesReceived(bytes_received)
+        self.tlmWrite_FramesSent(frames_sent)
+        self.tlmWrite_FramesReceived(frames_received)
+        self.tlmWrite_FramesCorrupted(frames_corrupted)
+        self.tlmWrite_BytesDropped(bytes_dropped)
+        self.tlmWrite_BytesLost(bytes_lost)
+        self.tlmWrite_SendRetries(send_retries)
+        self.tlmWrite_TxBufferHighWater(tx_high_water)
+        self._reported = counters
+
+    def idle_until(self, port: str) -> float:
+        """run has nothing to write until a counter changes."""
+        return BUSY if self._counters() != self._reported else UNTIL_INPUT
 
     @property
     def bytes_dropped(self) -> int:
@@ -189,12 +211,10 @@ class SimUart(SimUartComponentBase):
             # All or nothing, so the caller never has to work out what was taken.
             self._retry_size = max(self._retry_size or 0, len(data))
             self.send_retries += 1
-            self.tlmWrite_SendRetries(self.send_retries)
             return SEND_RETRY
         self._tx_buffer += data
         if len(self._tx_buffer) > self.tx_high_water:
             self.tx_high_water = len(self._tx_buffer)
-            self.tlmWrite_TxBufferHighWater(self.tx_high_water)
         self._kick()
         return SEND_OK
 
@@ -211,12 +231,11 @@ class SimUart(SimUartComponentBase):
         self.bytes_sent += size
         self.frames_sent += 1
         self._tx.transmit(frame, self._transmitted)
-        self.tlmWrite_BytesSent(self.bytes_sent)
-        self.tlmWrite_FramesSent(self.frames_sent)
 
     def _transmitted(self) -> None:
         """The wire finished a frame: start the next, then tell a waiting sender."""
         self._kick()
+        self.idle_changed()   # called by the wire, not a port
         # min(): a buffer shrunk by configure() must still wake the sender once it empties.
         if self._retry_size is not None and \
                 self.tx_free >= min(self._retry_size, self.tx_buffer_size):

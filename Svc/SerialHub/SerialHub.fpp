@@ -34,7 +34,7 @@ module Svc {
     @ The link driver lost received bytes
     sync input port uartLost: Drv.ByteStreamLoss
 
-    @ Ages relayed commands (timeouts)
+    @ Ages relayed commands (timeouts), offers credit, writes the message counters
     sync input port run: Svc.Sched
 
     @ Invoked while the backlog is under its low-water mark: a producer driven by it (a file

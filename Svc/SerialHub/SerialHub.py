@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import fpp
 
-from Fw.component import CMD_EXECUTION_ERROR, UNTIL_INPUT, component_base
+from Fw.component import BUSY, CMD_EXECUTION_ERROR, UNTIL_INPUT, component_base
 from Fw.model import project_model
 from Fw.packets import build_command
 from Fw.runtime import US_PER_S
@@ -74,6 +74,7 @@ class SerialHub(SerialHubComponentBase):
         self._relayed: dict[int, _Relayed] = {}  # by cmdSeq
         self.sent = 0
         self.received = 0
+        self._reported = self._counters()   # what the counters' channels hold
         self.relayed_count = 0
 
     def configure(self, *, remote: str | None = None, backlog_limit: int | None = None,
@@ -134,8 +135,6 @@ class SerialHub(SerialHubComponentBase):
             if entry.cmd_seq is not None and entry.cmd_seq in self._relayed:
                 self._relayed[entry.cmd_seq].sent_us = self._now_us()
             self.sent += 1
-        self.tlmWrite_MessagesSent(self.sent)
-        self.tlmWrite_Backlog(self._backlog_bytes)
         self._offer_credit()
 
     def _offer_credit(self) -> None:
@@ -174,7 +173,6 @@ class SerialHub(SerialHubComponentBase):
             if entry.cmd_seq == cmd_seq:
                 self._backlog.remove(entry)
                 self._backlog_bytes -= len(entry.data)
-                self.tlmWrite_Backlog(self._backlog_bytes)
                 return
 
     def cmdStatusIn_handler(self, portNum: int, opCode: int, cmdSeq: int, response: str) -> None:
@@ -182,7 +180,20 @@ class SerialHub(SerialHubComponentBase):
         # the commanding side's own sequence number.
         self._send(Message(RESPONSE, opCode, cmdSeq, response=response))
 
+    def _counters(self) -> tuple:
+        return self.sent, self.received, self._backlog_bytes
+
+    def _write_counters(self) -> None:
+        # From the rate group, not per message (which would cost more than the message).
+        counters = self._counters()
+        if counters != self._reported:
+            self.tlmWrite_MessagesSent(self.sent)
+            self.tlmWrite_MessagesReceived(self.received)
+            self.tlmWrite_Backlog(self._backlog_bytes)
+            self._reported = counters
+
     def run_handler(self, portNum: int, context: int) -> None:
+        self._write_counters()
         self._offer_credit()  # also starts a paced producer when nothing is flowing
         if not self._relayed or self.runtime is None:
             return
@@ -206,6 +217,8 @@ class SerialHub(SerialHubComponentBase):
     def idle_until(self, port: str) -> float:
         """run does nothing before the next relayed command can time out, while the paced
         producer it offers credit to has nothing to send (lets rate groups skip idle cycles)."""
+        if self._counters() != self._reported:
+            return BUSY   # counters to write
         until = UNTIL_INPUT
         if self._relayed:
             # A queued command is withdrawn a timeout after it was queued, a sent one times
@@ -226,7 +239,6 @@ class SerialHub(SerialHubComponentBase):
                 continue
             self.received += 1
             self._deliver(message)
-        self.tlmWrite_MessagesReceived(self.received)
 
     def _deliver(self, message: Message) -> None:
         if message.kind == PACKET:

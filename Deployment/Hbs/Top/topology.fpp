@@ -37,6 +37,7 @@ module Hbs {
       rateGroup2.RateGroupMemberOut[0] -> tlmChan.Run
       rateGroup2.RateGroupMemberOut[1] -> eventManager.run
       rateGroup2.RateGroupMemberOut[2] -> rceHub.run
+      rateGroup2.RateGroupMemberOut[3] -> rceUart.run
     }
 
     @ Commands relayed from the RCE go into the dispatcher; its answers go back

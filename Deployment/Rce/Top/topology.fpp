@@ -43,6 +43,7 @@ module Rce {
       rateGroup2.RateGroupMemberOut[0] -> tlmChan.Run
       rateGroup2.RateGroupMemberOut[1] -> eventManager.run
       rateGroup2.RateGroupMemberOut[2] -> hbsHub.run
+      rateGroup2.RateGroupMemberOut[3] -> hbsUart.run
     }
 
     @ The sequencer sends its commands through the dispatcher's second command source

@@ -2,6 +2,7 @@
 
 import pytest
 
+from Fw.component import BUSY, UNTIL_INPUT
 from Fw.model import component_symbol, project_model
 from Fw.runtime import Runtime
 from Fw.tester import tester_for
@@ -16,6 +17,7 @@ MIB = 1 << 20
 
 
 def last(tester, channel):
+    tester.invoke_to_run(0, 0)   # the counters go down from the rate group's call
     return tester.tlm_named(channel)[-1].value
 
 
@@ -36,8 +38,8 @@ def test_one_mebibyte_takes_the_modelled_time(rate):
     assert checker.last_arrival_us == wire * 1_000_000 // rate
     assert checker.last_arrival_us == {10_000: 108_134_400, 40_000: 27_033_600}[rate]
     assert MIB * 1_000_000 // rate < checker.last_arrival_us < 1.04 * MIB * 1_000_000 / rate
-    rce.assert_tlm_BytesSent(len(rce.tlm_named("BytesSent")) - 1, MIB)
     assert last(rce, "FramesSent") == 2048
+    rce.assert_tlm_BytesSent(len(rce.tlm_named("BytesSent")) - 1, MIB)
     assert last(hbs, "BytesReceived") == MIB and last(hbs, "FramesReceived") == 2048
     assert {t.value for t in hbs.tlm_named("FramesCorrupted")} == {0}
     assert {t.value for t in hbs.tlm_named("BytesLost")} == {0}
@@ -53,6 +55,22 @@ def test_a_byte_arrives_one_frame_time_after_it_is_written():
     assert rce.invoke_to_send(0, b"B") == SEND_OK            # waits for the line
     runtime.run_for(1_000_000)
     assert [(t, size) for t, _, size in checker.chunks] == [(2_700, 1), (4_400, 1)]
+
+
+def test_counters_go_down_from_run_once_per_change():
+    runtime, link, rce, hbs = pair()
+    checker = StreamChecker(hbs, runtime, b"AB")
+    assert rce.component.idle_until("run") == UNTIL_INPUT   # nothing to report yet
+    assert rce.invoke_to_send(0, b"AB") == SEND_OK
+    runtime.run_for(1_000_000)
+    assert checker.delivered == 2
+    # Frames crossed, yet no channel was written per frame: run writes them.
+    assert rce.tlm_named("BytesSent") == [] and hbs.tlm_named("BytesReceived") == []
+    assert rce.component.idle_until("run") == hbs.component.idle_until("run") == BUSY
+    assert last(rce, "BytesSent") == 2 and last(hbs, "BytesReceived") == 2
+    assert rce.component.idle_until("run") == hbs.component.idle_until("run") == UNTIL_INPUT
+    rce.invoke_to_run(0, 0)
+    rce.assert_tlm_BytesSent_size(1)   # unchanged: nothing written again
 
 
 def test_full_duplex_both_directions_at_full_rate():

@@ -1,6 +1,7 @@
 """Two SerialHub Testers joined back to back by a byte pipe."""
 import pytest
 
+from Fw.component import BUSY
 from Fw.packets import build_command, build_event
 from Fw.runtime import seconds
 from Fw.tester import tester_for
@@ -39,7 +40,13 @@ def test_packets_cross_unchanged_by_port(pair):
     pair.wire(pair.a, pair.b)
     pair.b.assert_from_packetOut(0, event, 0)
     assert pair.b.from_port["packetOut"][1][0] == 1
-    pair.b.assert_tlm_MessagesReceived(1, 2)
+    # The counters go down from the rate group's call, once per change.
+    assert pair.b.tlm_named("MessagesReceived") == []
+    assert pair.b.component.idle_until("run") == BUSY
+    pair.b.invoke_to_run(0, 0)
+    pair.b.assert_tlm_MessagesReceived(0, 2)
+    pair.b.invoke_to_run(0, 0)
+    pair.b.assert_tlm_MessagesReceived_size(1)
 
 
 def test_commands_are_relayed_and_completed(pair):
@@ -82,11 +89,13 @@ def test_back_pressure_keeps_order_and_loses_nothing(pair):
         pair.a.invoke_to_packetIn(0, bytes([0, 1, i]), 0)
     assert len(pair.a.from_port["uartSend"]) == 1      # tried once, then waits for ready
     pair.a.from_port.pop("uartSend")
+    pair.a.invoke_to_run(0, 0)
     assert pair.a.tlm_named("Backlog")[-1].value > 0
     pair.a.port_returns["uartSend"] = "SEND_OK"
     pair.a.invoke_to_uartReady(0)
     pair.wire(pair.a, pair.b)
     assert [c[1] for c in pair.b.from_port["packetOut"]] == [bytes([0, 1, i]) for i in range(5)]
+    pair.a.invoke_to_run(0, 0)
     assert pair.a.tlm_named("Backlog")[-1].value == 0
 
 
