@@ -201,10 +201,19 @@ def main(argv: list[str] | None = None) -> int:
                         help="rate-group cycles: skip idle ones, or run every one "
                              "(default: settings.ini)")
     parser.add_argument("--out", type=Path, default=Path("bench-results"))
+    parser.add_argument("--transfer", type=int, metavar="KIB",
+                        help="only one RCE -> HBS transfer of KIB kibibytes (for counting its "
+                             "instructions under valgrind: BENCHMARKS.md)")
+    parser.add_argument("--rate", type=int, default=40_000, help="line rate of --transfer, bytes/s")
     args = parser.parse_args(argv)
     from Ground.bench import machine
     from Ground.build import build
     build(quiet=True)
+    if args.transfer is not None:
+        if args.transfer <= 0 or args.rate <= 0:
+            parser.error("--transfer and --rate must be positive")
+        print(json.dumps(uart_transfer(args.transfer << 10, args.rate, args.cycles)))
+        return 0
     results = {"machine": machine(), "load_average": os.getloadavg(), "quick": args.quick,
                **system_benchmarks(args.quick, args.cycles)}
     results["load_average_after"] = os.getloadavg()

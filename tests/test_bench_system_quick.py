@@ -2,6 +2,8 @@
 figures and the issue-11 targets (speed is not asserted: figures go to BENCHMARKS.md)."""
 import json
 
+import pytest
+
 from Ground.bench_system import main, stretched_plan_text
 
 
@@ -20,3 +22,15 @@ def test_stretched_plan_keeps_the_commands_and_stretches_the_waits():
     strip = lambda text: [line.split(" ", 1)[1] for line in text.splitlines()[1:] if line]
     assert strip(short) == strip(long) and len(strip(short)) == 5
     assert "R18:00:00" in long and "R00:15:00" in short
+
+
+def test_a_single_transfer_for_instruction_counts(capsys):
+    assert main(["--transfer", "16", "--rate", "40000"]) == 0
+    figures = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert figures["bytes"] == 16 << 10 and figures["byte_identical"]
+
+
+def test_a_single_transfer_refuses_a_bad_size(capsys):
+    with pytest.raises(SystemExit):
+        main(["--transfer", "0"])
+    assert "--transfer and --rate must be positive" in capsys.readouterr().err
