@@ -1,6 +1,7 @@
 """Configuration shared by the deployments' standard services."""
 from __future__ import annotations
 
+from Drv.SimUart.wire import MAX_PAYLOAD
 from Fw.runtime import US_PER_S
 
 # rateGroupDriver.CycleOut[i] divides the base tick: [0] every tick (10 Hz), [1] every 10th (1 Hz).
@@ -9,6 +10,13 @@ RATE_GROUP_DIVIDERS = [1, 10]
 # A file sent to the other deployment succeeds only once its receiver confirms it; no answer
 # this long after END fails it (the receiver gives up on a silent transfer after 60 s).
 FILE_CONFIRM_TIMEOUT_S = 30
+
+# The RCE-HBS line's UART frames carry up to the wire format's largest payload (4095 bytes, not
+# the driver's default 512). Every frame costs 16 bytes (Drv/SimUart/docs/sdd.md, section 4): 3.1 %
+# of the line at 512, 0.4 % at 4095. Smaller frames buy no resilience here: a frame lost on the
+# line loses the HELO segment it carries, and HELO resends that segment's whole 50 KiB chunk
+# whatever the frame size. Measured in Ground/bench_navcam (the panorama's line time).
+LINE_FRAME_PAYLOAD = MAX_PAYLOAD
 
 # Channels that count the downlink's own traffic, by component: each telemetry packet changes
 # them, so sent like other channels they would cause the next packet, and the next, a 1 Hz

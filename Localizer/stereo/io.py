@@ -55,12 +55,12 @@ def write_json_atomic(path: str | Path, obj: dict, *, make_parents: bool = True)
     write_bytes_atomic(path, (json.dumps(obj, indent=2, sort_keys=False) + "\n").encode(), make_parents=make_parents)
 
 
-def write_image_atomic(path: str | Path, image: np.ndarray) -> None:
+def write_image_atomic(path: str | Path, image: np.ndarray, bits: int | None = None) -> None:
     """Write a uint8/uint16 image; the codec follows the extension (.png, .tif, .pgm; .jxl is
-    lossless JPEG-XL through imagecodecs)."""
+    lossless JPEG-XL through imagecodecs, declaring `bits` per sample when given)."""
     ext = Path(path).suffix.lower()
     if ext == ".jxl":
-        write_bytes_atomic(path, jxl.encode(image))
+        write_bytes_atomic(path, jxl.encode(image, bits=bits))
         return
     ok, buf = cv2.imencode(ext, image)
     if not ok:

@@ -88,11 +88,29 @@ def image_size(data: bytes) -> tuple[int, int]:
     return width, height
 
 
-def encode(image, effort: int = 3) -> bytes:
-    """Lossless JPEG-XL of a uint8/uint16 monochrome image (effort 3: the measured trade-off,
-    see Components/NavCam/docs/sdd.md)."""
+# The NavCam's effort, chosen by measurement (python -m Ground.bench_navcam, BENCHMARKS.md): on
+# the flight panorama effort 6 is 1.9 % smaller than effort 3 and within 0.6 % of efforts 7-9,
+# which take 1.3-4.5x its encode time.
+EFFORT = 6
+
+
+def encode(image, effort: int = EFFORT, bits: int | None = None) -> bytes:
+    """Lossless JPEG-XL of a uint8/uint16 monochrome image.
+
+    `bits` declares the significant bits per sample (the NavCam's 12): the codestream then says
+    12-bit and is written bare, without the ISOBMFF container (and its level box) that a 16-bit
+    declaration needs. The pixels must fit it: ValueError otherwise (JPEG-XL would not keep
+    them)."""
     import imagecodecs
-    return bytes(imagecodecs.jpegxl_encode(image, lossless=True, effort=effort))
+    import numpy as np
+    if bits is not None:
+        limit = 8 if image.dtype == np.uint8 else 16
+        if not 1 <= bits <= limit:
+            raise ValueError(f"bits per sample must be 1-{limit} for {image.dtype}, got {bits}")
+        if image.size and int(image.max()) >> bits:
+            raise ValueError(f"a pixel of {int(image.max())} does not fit {bits} bits")
+    return bytes(imagecodecs.jpegxl_encode(image, lossless=True, effort=effort,
+                                           bitspersample=bits))
 
 
 def decode(data: bytes):

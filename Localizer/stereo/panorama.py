@@ -63,7 +63,9 @@ class Panorama:
             entry: dict = {"pan_deg": w.pan_deg, "tilt_deg": w.tilt_deg}
             for side, img, exp in (("left", w.left, w.exposure_left_s), ("right", w.right, w.exposure_right_s)):
                 fname = f"w{i}_{side}{image_ext}"
-                write_image_atomic(d / fname, img)
+                # JPEG-XL declares the camera's bits per sample (12 for the NavCam), not 16.
+                write_image_atomic(d / fname, img,
+                                   bits=self.rig.bits if img.dtype == np.uint16 else None)
                 entry[side] = {"file": fname, "exposure_s": exp, "md5": md5_file(d / fname)}
             doc["wedges"].append(entry)
         if self.meta:

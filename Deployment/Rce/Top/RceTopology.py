@@ -1,7 +1,7 @@
 """configure(deployment): the RCE's instance configuration (F Prime's configureTopology)."""
 from __future__ import annotations
 
-from Deployment.services import FILE_CONFIRM_TIMEOUT_S, configure_services
+from Deployment.services import FILE_CONFIRM_TIMEOUT_S, LINE_FRAME_PAYLOAD, configure_services
 
 # Longest a sequenced command may take to complete (s): above the longest HELO operation a
 # plan holds (a 2 MB image set to the HBS is ~4 minutes at 10 KB/s; a flag wait for the
@@ -11,6 +11,7 @@ SEQUENCE_COMMAND_TIMEOUT_S = 3600
 
 def configure(deployment) -> None:
     configure_services(deployment)
+    deployment["hbsUart"].configure(max_frame_payload=LINE_FRAME_PAYLOAD)
     storage = deployment.storage
     if storage is not None:
         deployment["fileDownlink"].configure(storage_root=storage)

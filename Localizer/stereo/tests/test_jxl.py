@@ -84,3 +84,34 @@ def test_pixels_that_differ_from_the_cameras_are_refused(tmp_path):
     path.write_text(json.dumps(doc))
     with pytest.raises(InputError, match="does not decode to the pixels taken"):
         Panorama.load(path)
+
+
+def test_twelve_bits_declared_write_a_bare_codestream_that_round_trips():
+    """The NavCam's images declare 12 bits: no 16-bit container (its boxes cost bytes on the
+    line), the same pixels back, and a pixel that does not fit 12 bits is refused."""
+    image = np.random.default_rng(12).integers(0, 4096, (96, 128)).astype(np.uint16)
+    bare, boxed = jxl.encode(image, bits=12), jxl.encode(image)
+    assert bare.startswith(jxl.SIGNATURE) and boxed.startswith(jxl.CONTAINER)
+    assert len(bare) < len(boxed)
+    assert jxl.image_size(bare) == (128, 96)
+    decoded = jxl.decode(bare)
+    assert decoded.dtype == np.uint16 and np.array_equal(decoded, image)
+    image[5, 7] = 4096
+    with pytest.raises(ValueError, match="4096 does not fit 12 bits"):
+        jxl.encode(image, bits=12)
+    with pytest.raises(ValueError, match="bits per sample must be 1-8"):
+        jxl.encode(np.zeros((8, 8), np.uint8), bits=12)
+
+
+def test_panorama_images_are_stored_with_the_cameras_bits(tmp_path):
+    from Localizer.render import Scene, Sun, render_panorama
+    from Localizer.render.worlds import terrain_from_world
+    from Localizer.stereo import Panorama, navcam_rig
+    from Localizer.synthetic import make_world
+    world = make_world("rocky", 5, size_m=32.0, res_m=0.25)
+    pano, _ = render_panorama(Scene(terrain_from_world(world), Sun(250, 40)), navcam_rig(64, 48),
+                              16.0, -16.0, 10.0, [(0.0, -25.0)], seed=3)
+    Panorama.load(pano.save(tmp_path, image_ext=".jxl"))
+    data = (tmp_path / "w0_left.jxl").read_bytes()
+    assert data.startswith(jxl.SIGNATURE)
+    assert np.array_equal(jxl.decode(data), pano.wedges[0].left)
