@@ -95,6 +95,25 @@ def test_panorama_is_stored_compressed_after_the_modelled_time_and_announced(tmp
     assert component_truth(t)["easting"] == E and component_truth(t)["heading_deg"] == 40.0
 
 
+def test_images_are_jpeg_xl_declaring_the_cameras_12_bits(tmp_path, terrain):
+    """What crosses the line is the codestream the measured choice writes (Localizer/stereo/jxl:
+    its effort, 12 bits declared): no 16-bit container, nothing else in the file."""
+    from Localizer.stereo import jxl
+    t = make(tmp_path, terrain)
+    assert t.take(3, "bits") == "OK"
+    pano = t.component.last
+    folder = tmp_path / "navcam" / "bits"
+    from Localizer.stereo import Panorama
+    loaded = Panorama.load(folder / "panorama.json")
+    assert loaded.rig.bits == 12
+    for i, wedge in enumerate(loaded.wedges):
+        for side, image in (("left", wedge.left), ("right", wedge.right)):
+            data = (folder / f"w{i}_{side}.jxl").read_bytes()
+            assert data.startswith(jxl.SIGNATURE)
+            assert data == jxl.encode(image, effort=jxl.EFFORT, bits=12)
+    assert pano.stored_bytes == sum(p.stat().st_size for p in folder.glob("w*.jxl"))
+
+
 def component_truth(t):
     return t.component.last.truth
 
