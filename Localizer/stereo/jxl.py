@@ -90,7 +90,7 @@ def image_size(data: bytes) -> tuple[int, int]:
 
 # The NavCam's effort, chosen by measurement (python -m Ground.bench_navcam, BENCHMARKS.md): on
 # the flight panorama effort 6 is 1.9 % smaller than effort 3 and within 0.6 % of efforts 7-9,
-# which take 1.3-4.5x its encode time.
+# which take 1.3-3.9x its encode time.
 EFFORT = 6
 
 
