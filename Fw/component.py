@@ -13,16 +13,19 @@ its overflow honours the model's queue-full behaviour.
 """
 from __future__ import annotations
 
+import collections
 import heapq
 import itertools
 import logging
 import math
-import threading
 from typing import Any, Callable
+
+from greenlet import getcurrent
 
 from Fw.packets import model_enum
 from Fw.spec import (CommandSpec, ComponentSpec, EventSpec, PortSpec, build_spec,
                      format_event, spec_for)
+from Fw.threads import CannotWait, SimThread, current_thread, drive, would_deadlock
 from Fw.time import Time
 from Fw.types import SerializationError, deserialize_args, serialize_args, truncate_utf8
 
@@ -54,72 +57,127 @@ class QueueFullAssert(RuntimeError):
 
 
 class MessageQueue:
-    """A bounded priority queue of messages (higher priority first, FIFO within one).
+    """A bounded priority queue of messages (higher priority first, FIFO within one): it never
+    holds more than `depth`.
 
-    `block` (FPP's queue-full behaviour): one thread runs the whole simulation, so a sender
-    cannot be suspended; the message waits outside the queue instead, in order, and nothing is
-    lost. A waiting message gets the room a handled message leaves only once that handler has
-    finished (`admit`), so the component's own follow-on messages (a command it sent itself, a
-    response) always find room first. While any message waits, `on_waiting` tells the runtime,
-    which then holds back input from other threads (the ground link's reader): back-pressure.
+    Queue-full behaviours (FPP): `assert` raises QueueFullAssert, `drop` and `hook` refuse the
+    message (the caller runs the hook), `block` suspends the sending thread (Fw/threads.py) until
+    the receiver's thread has taken a message out, as F Prime's blocking send does. Waiting
+    senders go in one at a time in the order they came; a sender that finds room while others
+    wait queues behind them (a thread's messages keep their order), except the receiver's own
+    thread, whose follow-on messages (a command it sent itself, a response) take the room its
+    handler made: it could never wait for itself. A sender on no thread (a tick, a test's direct
+    call) that would have to wait asserts, as does a wait that would close a cycle of threads
+    waiting for each other (F Prime would hang).
     """
 
-    def __init__(self, depth: int):
+    def __init__(self, depth: int, name: str = "queue"):
         self.depth = depth
+        self.name = name
         self._heap: list = []
         self._order = itertools.count()
         self.high_water = 0
         self.dropped = 0
-        self._blocked: list = []
+        self.blocked_puts = 0      # puts that had to wait for room (F Prime: a blocked send)
+        self._waiters: collections.deque = collections.deque()
+        self.closed = False
         self.on_put: Callable[[], None] | None = None
-        self.on_waiting: Callable[[int], None] | None = None
+        # The thread that takes messages out (an active component's): what a waiting sender
+        # depends on, for the deadlock check.
+        self._fw_blocker = None
 
     def __len__(self) -> int:
         return len(self._heap)
 
     @property
     def waiting(self) -> int:
-        """Messages of `block` ports waiting for room."""
-        return len(self._blocked)
+        """Threads waiting for room to put a message."""
+        return len(self._waiters)
 
-    def put(self, priority: int, message: tuple, queue_full: str) -> bool:
-        # A `block` message never overtakes one already waiting, even if room appeared.
-        if len(self._heap) >= self.depth or (queue_full == "block" and self._blocked):
-            if queue_full == "drop":
-                self.dropped += 1
-                return False
-            if queue_full == "hook":
-                self.dropped += 1
-                return False
-            if queue_full == "block":
-                heapq.heappush(self._blocked, (-priority, next(self._order), message))
-                if self.on_waiting:
-                    self.on_waiting(1)
-                return True
-            raise QueueFullAssert(f"queue full (depth {self.depth})")
+    def put(self, priority: int, message: tuple, queue_full: str, port: str = "?") -> bool:
+        """Queues the message; False if it was dropped (`drop`, `hook`, a closed queue)."""
+        heap = self._heap
+        if len(heap) < self.depth and not (self._waiters and queue_full == "block"):
+            heapq.heappush(heap, (-priority, next(self._order), message))
+            if len(heap) > self.high_water:
+                self.high_water = len(heap)
+            if self.on_put:
+                self.on_put()
+            return True
+        if queue_full == "block":
+            return self._put_blocking(priority, message, port)
+        if queue_full in ("drop", "hook"):
+            self.dropped += 1
+            return False
+        raise QueueFullAssert(f"{self.name}: queue full (depth {self.depth}) at port {port} "
+                              f"(queue-full behaviour `assert`)")
+
+    def _put_blocking(self, priority: int, message: tuple, port: str) -> bool:
+        thread = current_thread()
+        room = len(self._heap) < self.depth
+        if self.closed:
+            return False
+        if room and (thread is None or thread is self._fw_blocker):
+            return self._push(priority, message)   # the waiters are others': no reason to wait
+        where = f"{self.name}: queue full (depth {self.depth}) at `block` port {port}"
+        if thread is None:
+            raise QueueFullAssert(f"{where}: the caller is on no thread of the simulation "
+                                  f"and cannot wait (send from an active component, a timer or "
+                                  f"Runtime.thread)")
+        if thread is self._fw_blocker or would_deadlock(thread, self):
+            raise QueueFullAssert(f"{where}: {thread.name} waiting here would deadlock "
+                                  f"(it is, or waits for, the thread that empties this queue)")
+        self.blocked_puts += 1
+        ticket = [thread, None]
+        self._waiters.append(ticket)
+        try:
+            while not self.closed and (self._waiters[0] is not ticket
+                                       or len(self._heap) >= self.depth):
+                ticket[1] = thread.runtime.event()
+                thread.block_on(self, ticket[1])
+        except BaseException:   # its thread was powered off: the next one may go in
+            self._waiters.remove(ticket)
+            self._wake_next()
+            raise
+        self._waiters.remove(ticket)
+        # Whatever the others did meanwhile (a tick, a rate group asking), this thread's
+        # components now go on: the rate groups that skip idle cycles must look again.
+        ticker = thread.runtime._ticker
+        if ticker is not None:
+            ticker.wake_all()
+        if self.closed:
+            return False
+        return self._push(priority, message)
+
+    def _push(self, priority: int, message: tuple) -> bool:
         heapq.heappush(self._heap, (-priority, next(self._order), message))
         self.high_water = max(self.high_water, len(self._heap))
         if self.on_put:
             self.on_put()
+        self._wake_next()
         return True
+
+    def _wake_next(self) -> None:
+        """The first waiting sender may go in if there is room (or the queue closed)."""
+        if self._waiters and (self.closed or len(self._heap) < self.depth):
+            event = self._waiters[0][1]
+            if event is not None and not event.triggered:
+                event.succeed()
 
     def get(self) -> tuple | None:
         if not self._heap:
             return None
-        return heapq.heappop(self._heap)[2]
+        message = heapq.heappop(self._heap)[2]
+        if self._waiters:
+            self._wake_next()
+        return message
 
-    def admit(self) -> None:
-        """Lets waiting messages in while there is room (after a message was handled)."""
-        admitted = 0
-        while self._blocked and len(self._heap) < self.depth:
-            heapq.heappush(self._heap, heapq.heappop(self._blocked))
-            admitted += 1
-        if admitted:
-            self.high_water = max(self.high_water, len(self._heap))
-            if self.on_waiting:
-                self.on_waiting(-admitted)
-            if self.on_put:
-                self.on_put()
+    def close(self) -> None:
+        """The receiver was powered off: waiting senders go on, their messages lost with it."""
+        self.closed = True
+        for _, event in self._waiters:
+            if event is not None and not event.triggered:
+                event.succeed()
 
 
 class ComponentBase:
@@ -134,9 +192,12 @@ class ComponentBase:
         self.runtime = None
         self._out: dict[str, list[Callable | None]] = {
             p.name: [None] * p.size for p in self.SPEC.ports.values() if p.direction == "output"}
-        self._lock = threading.RLock()
-        self.queue = (MessageQueue(queue_depth or self.DEFAULT_QUEUE_DEPTH)
+        # A guarded port's mutex: the thread (greenlet) inside one, and who waits for it.
+        self._guard_owner = None
+        self._guard_waiters: collections.deque | None = None
+        self.queue = (MessageQueue(queue_depth or self.DEFAULT_QUEUE_DEPTH, name)
                       if self.SPEC.kind != "passive" else None)
+        self._sim_thread: SimThread | None = None
         self._tlm_last: dict[int, bytes] = {}
         self._throttle: dict[int, list] = {}
         self._params: dict[int, list] = {pid: [p.default, PARAM_UNINIT]
@@ -247,6 +308,8 @@ class ComponentBase:
             self._idle_watchers.add(waker)
         if self.queue is not None and len(self.queue):
             return BUSY
+        if self._sim_thread is not None and self._sim_thread.waiting_on is not None:
+            return BUSY   # its thread waits inside a call: it goes on when that returns
         return self.idle_until(port)
 
     def tlm_unchanged(self, channel: str, value) -> bool:
@@ -267,10 +330,6 @@ class ComponentBase:
     def start(self, runtime) -> None:
         """Starts the component's thread (active) in the runtime's scheduler."""
         self.runtime = runtime
-        if self.queue is not None:
-            self.queue.on_waiting = runtime.note_waiting
-            if self.queue.waiting:
-                runtime.note_waiting(self.queue.waiting)
         if self.SPEC.kind == "active":
             self._thread_wakeup = runtime.event()
             self.queue.on_put = self._wake
@@ -283,10 +342,10 @@ class ComponentBase:
     def halt(self) -> None:
         """Power off: the component neither runs nor sends again (its deployment was stopped)."""
         self.halted = True
-        if self.queue is not None and self.queue.waiting and self.queue.on_waiting:
-            # Its waiting messages die with it: they must not hold back the runtime's input.
-            self.queue.on_waiting(-self.queue.waiting)
-            self.queue.on_waiting = None
+        if self.queue is not None:
+            self.queue.close()          # senders waiting for room go on; their messages are lost
+        if self._sim_thread is not None:
+            self._sim_thread.halt()     # waiting inside a call: unwound, never resumed
         self._wake()
 
     def preamble(self) -> None:
@@ -308,19 +367,27 @@ class ComponentBase:
             cls.preamble = preamble
 
     def _thread(self):
+        """The SimPy process of the component's thread: its loop runs in a greenlet
+        (Fw/threads.py), so a handler can wait inside a port call (a full `block` queue)."""
+        thread = SimThread(self.runtime, f"{self.name} thread", self._thread_loop)
+        self._sim_thread = self.queue._fw_blocker = thread
+        yield from drive(thread)
+
+    def _thread_loop(self) -> None:
+        wait = self._sim_thread.wait
         if not self.halted and not getattr(self, "_preamble_ran", False):
             self.runtime.guarded(f"{self.name}.preamble", self.preamble)
         while not self.halted:
             if not len(self.queue):
                 self._thread_wakeup = self.runtime.event()
-                yield self._thread_wakeup
+                wait(self._thread_wakeup)
                 continue
             self.runtime.guarded(self.name, self.dispatch_one)
             if len(self.queue):
                 # More to do: the other threads of this instant run first, as an OS would
                 # interleave them, so a burst here cannot overrun the queues it feeds (the
                 # event manager's) before they get a turn.
-                yield self.runtime.timeout(0)
+                wait(self.runtime.timeout(0))
 
     def dispatch_one(self) -> bool:
         """Handles one queued message; False if the queue was empty."""
@@ -339,7 +406,6 @@ class ComponentBase:
         else:
             _, command, op_code, cmd_seq, args = message
             self._run_command(command, op_code, cmd_seq, args)
-        self.queue.admit()
         return True
 
     def dispatch_all(self) -> int:
@@ -349,7 +415,7 @@ class ComponentBase:
         return count
 
     def _enqueue(self, port: PortSpec | CommandSpec, message: tuple) -> None:
-        ok = self.queue.put(port.priority, message, port.queue_full)
+        ok = self.queue.put(port.priority, message, port.queue_full, port.name)
         if not ok and port.queue_full == "hook":
             # F Prime's hooks: <port>_overflowHook(portNum, *args), an internal port's
             # <port>_overflowHook(*args), <CMD>_cmdOverflowHook(opCode, cmdSeq).
@@ -362,6 +428,63 @@ class ComponentBase:
         elif not ok:
             log.warning("%s: queue full, dropped a message for %s", self.name, port.name)
 
+    # ----------------------------------------------------------- guarded ports
+    def _guarded(self, fn: Callable, *args):
+        """fn(*args) holding this component's mutex (a guarded port or command)."""
+        me = getcurrent()
+        owner = self._guard_owner
+        if owner is me:
+            return fn(*args)
+        if owner is not None or self._guard_waiters:
+            self._guard_enter(me)
+        self._guard_owner = me
+        try:
+            return fn(*args)
+        finally:
+            self._guard_owner = None
+            if self._guard_waiters:
+                self._guard_wake()
+
+    @property
+    def _fw_blocker(self):
+        """Who a thread waiting for my mutex waits for (the deadlock check)."""
+        return self._guard_owner
+
+    def _guard_enter(self, me) -> None:
+        """Another thread is inside one of my guarded ports (it waits in there): wait, in
+        order, until it leaves, as for F Prime's mutex."""
+        thread = me if isinstance(me, SimThread) else None
+        if thread is None and self._guard_owner is None:
+            return   # only threads about to go in wait: no reason for this caller to
+        where = (f"{self.name}: a guarded port is held by "
+                 f"{getattr(self._guard_owner, 'name', 'a caller on no thread')}")
+        if thread is None:
+            raise CannotWait(f"{where}; the caller is on no thread of the simulation and "
+                             f"cannot wait for it")
+        if would_deadlock(thread, self):
+            raise CannotWait(f"{where}; {thread.name} waiting for it would deadlock")
+        if self._guard_waiters is None:
+            self._guard_waiters = collections.deque()
+        waiters = self._guard_waiters
+        ticket = [thread, None]
+        waiters.append(ticket)
+        try:
+            while self._guard_owner is not None or waiters[0] is not ticket:
+                ticket[1] = thread.runtime.event()
+                thread.block_on(self, ticket[1])
+        except BaseException:
+            waiters.remove(ticket)
+            self._guard_wake()
+            raise
+        waiters.remove(ticket)
+
+    def _guard_wake(self) -> None:
+        waiters = self._guard_waiters
+        if waiters and self._guard_owner is None:
+            event = waiters[0][1]
+            if event is not None and not event.triggered:
+                event.succeed()
+
     # ---------------------------------------------------------------- commands
     def _cmd_in(self, num: int, op_code: int, cmd_seq: int, args: bytes) -> None:
         if self._idle_watchers:
@@ -373,8 +496,7 @@ class ComponentBase:
         if command.kind == "async":
             self._enqueue(command, ("cmd", command, op_code, cmd_seq, bytes(args)))
         elif command.kind == "guarded":
-            with self._lock:
-                self._run_command(command, op_code, cmd_seq, args)
+            self._guarded(self._run_command, command, op_code, cmd_seq, args)
         else:
             self._run_command(command, op_code, cmd_seq, args)
 
@@ -578,10 +700,22 @@ def _make_input(port: PortSpec):
             self._enqueue(port, ("port", name, portNum, args))
     elif port.kind == "guarded":
         def entry(self, portNum: int, *args):
+            # ComponentBase._guarded, inlined: guarded ports carry the telemetry.
             if self._idle_watchers:
                 self._idle_notify()
-            with self._lock:
+            me = getcurrent()
+            owner = self._guard_owner
+            if owner is me:
                 return getattr(self, handler_name)(portNum, *args)
+            if owner is not None or self._guard_waiters:
+                self._guard_enter(me)
+            self._guard_owner = me
+            try:
+                return getattr(self, handler_name)(portNum, *args)
+            finally:
+                self._guard_owner = None
+                if self._guard_waiters:
+                    self._guard_wake()
     else:
         def entry(self, portNum: int, *args):
             if self._idle_watchers:

@@ -7,6 +7,11 @@ other threads (the TCP link) hand work to the scheduler through `post`, which
 a poller drains inside the simulation so components only ever run on the
 scheduler's thread.
 
+Component code runs on threads of the model (Fw/threads.py: greenlets driven by SimPy
+processes), so it can wait inside a port call in virtual time (a full `block` queue): an
+active component's thread, each timer callback and each posted callback (as if on a thread
+of its own), and `thread(fn)`.
+
 Rate-group drivers take their base tick from the runtime's `ticker` (Fw/ticks.py), which in
 virtual and paced time alike lets idle rate-group cycles go by without running them.
 """
@@ -21,6 +26,7 @@ import simpy
 import simpy.rt
 
 import Fw.time
+from Fw.threads import SimThread, Workers, drive
 from Fw.time import Time
 
 log = logging.getLogger("Fw.runtime")
@@ -99,9 +105,8 @@ class Runtime:
         # flight computer would after an assert's reset of one task); a test run stops on it.
         self.keep_running = paced if keep_running is None else keep_running
         self.faults: list[tuple[str, BaseException]] = []
-        # Messages waiting for room in components' queues (FPP `block`): back-pressure.
-        self._waiting = 0
-        self._room = threading.Condition()
+        # Threads for timer and posted callbacks (each may wait, as on a thread of its own).
+        self._workers = Workers(self)
         self._ticker = None
         self._time_of_us = None
         self._time: Time | None = None
@@ -162,7 +167,8 @@ class Runtime:
             if not timer.cancelled:
                 timer.fired = True
                 _wake_owner(callback)
-                self.guarded(getattr(callback, "__qualname__", "timer"), callback, *args)
+                where = getattr(callback, "__qualname__", "timer")
+                self._workers.call(where, self.guarded, where, callback, *args)
         self.env.timeout(int(delay_us)).callbacks.append(fire)
         return timer
 
@@ -171,38 +177,44 @@ class Runtime:
         if period_us <= 0:
             raise ValueError(f"period must be positive, got {period_us}")
         timer = Timer()
+        where = getattr(callback, "__qualname__", "timer")
 
-        def loop():
+        def loop(thread):   # a thread of its own: a call that waits delays the next period
             while not timer.cancelled:
-                yield self.env.timeout(int(period_us))
+                thread.wait(self.env.timeout(int(period_us)))
                 if not timer.cancelled:
                     _wake_owner(callback)
-                    self.guarded(getattr(callback, "__qualname__", "timer"), callback, *args)
-        self.env.process(loop())
+                    self.guarded(where, callback, *args)
+
+        def run():
+            thread = SimThread(self, where)
+            thread.set_job(loop, thread)
+            yield from drive(thread)
+        self.env.process(run())
         return timer
+
+    def thread(self, fn: Callable, *args, name: str | None = None) -> simpy.Process:
+        """Runs fn(*args) as a thread of its own from now (in virtual time), one that can wait
+        inside a port call (a full `block` queue), as a sender of a simulation or a test.
+        The process it returns fires when fn has returned."""
+        def run():
+            thread = SimThread(self, name or getattr(fn, "__qualname__", "thread"),
+                               self.guarded, name or "thread", fn, *args)
+            yield from drive(thread)
+        return self.env.process(run())
 
     # ------------------------------------------------- other threads -> scheduler
     def post(self, callback: Callable, *args) -> None:
-        """Thread-safe: runs callback(*args) on the scheduler's thread soon."""
+        """Thread-safe: runs callback(*args) in the simulation soon, as if on the posting
+        thread (it may wait inside a port call; later posts do not wait for it)."""
         self._posted.append((callback, args))
-
-    def note_waiting(self, delta: int) -> None:
-        """Scheduler thread: messages started (+) or stopped (-) waiting for queue room."""
-        with self._room:
-            self._waiting += delta
-            if self._waiting <= 0:
-                self._waiting = 0
-                self._room.notify_all()
-
-    @property
-    def waiting(self) -> int:
-        return self._waiting
 
     def deliver(self, callback: Callable, *args, stop: threading.Event | None = None,
                 poll_s: float = 0.05) -> bool:
         """Thread-safe, with back-pressure: posts callback(*args), then blocks the calling
-        thread until it has run and no component's queue holds messages waiting for room.
-        A reader thread calling this before it reads again (the ground link's) lets the
+        thread until it has run to its end, including any wait for room in a full `block`
+        queue on the way, as F Prime's reader thread is blocked inside its port call. A
+        reader thread calling this before it reads again (the ground link's) lets the
         kernel's flow control hold the sender back instead of the flight side dropping.
         Returns False if `stop` was set while waiting."""
         done = threading.Event()
@@ -217,11 +229,6 @@ class Runtime:
         while not done.wait(poll_s):
             if stop is not None and stop.is_set():
                 return False
-        with self._room:
-            while self._waiting > 0:
-                if stop is not None and stop.is_set():
-                    return False
-                self._room.wait(poll_s)
         return True
 
     def enable_external_input(self) -> None:
@@ -234,7 +241,8 @@ class Runtime:
                 while self._posted:
                     callback, args = self._posted.popleft()
                     _wake_owner(callback)
-                    self.guarded(getattr(callback, "__qualname__", "posted"), callback, *args)
+                    where = getattr(callback, "__qualname__", "posted")
+                    self._workers.call(where, self.guarded, where, callback, *args)
                 yield self.env.timeout(self.poll_us)
         self.env.process(poller())
 

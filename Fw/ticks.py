@@ -187,6 +187,13 @@ class Ticker:
         clock.request(clock.first_us)
         return clock
 
+    def wake_all(self) -> None:
+        """Anything may have changed (a thread went on after waiting inside a call, in the
+        middle of whichever components it was in): every clock looks again at its first
+        tick not yet past."""
+        for clock in list(self.clocks):
+            clock.wake()
+
     def _ensure_tick(self, time_us: int) -> None:
         if time_us not in self._ticks:
             env = self.runtime.env

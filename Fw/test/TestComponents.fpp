@@ -23,6 +23,19 @@ module FwTest {
     event Started(n: U32) severity activity low format "started {}"
   }
 
+  @ Takes values from a `block` port and passes them on (Fw's tests of blocking sends)
+  active component Relay {
+    async input port dataIn: Ping block
+    guarded input port guardedIn: Ping
+    output port dataOut: [2] Ping
+  }
+
+  @ The same, dispatched by whoever calls it (a queued component)
+  queued component QueuedRelay {
+    async input port dataIn: Ping block
+    output port dataOut: Ping
+  }
+
   @ A queued component with every kind of input and command
   queued component Kitchen {
     sync input port syncIn: Ping

@@ -67,3 +67,34 @@ class Kitchen(KitchenBase):
 
     def parameterUpdated(self, id):
         self.updated.append(id)
+
+
+RelayBase = component_base("FwTest.Relay", MODEL)
+QueuedRelayBase = component_base("FwTest.QueuedRelay", MODEL)
+
+
+class Relay(RelayBase):
+    """Calls `on_data(self, value)` / `on_guarded(self, value)` (the test's behaviour) for
+    each value taken from `dataIn` / arriving at `guardedIn`; by default passes it on."""
+
+    def __init__(self, name="relay", queue_depth=4, on_data=None, on_guarded=None):
+        super().__init__(name, 0, queue_depth)
+        self.on_data = on_data or (lambda relay, value: relay.dataOut_out(0, value))
+        self.on_guarded = on_guarded or (lambda relay, value: relay.dataOut_out(1, value))
+
+    def dataIn_handler(self, portNum, value):
+        self.on_data(self, value)
+
+    def guardedIn_handler(self, portNum, value):
+        self.on_guarded(self, value)
+
+
+class QueuedRelay(QueuedRelayBase):
+    def __init__(self, name="queued", queue_depth=4):
+        super().__init__(name, 0, queue_depth)
+        self.taken = []
+
+    def dataIn_handler(self, portNum, value):
+        self.taken.append(value)
+        if self.isConnected_dataOut_OutputPort(0):
+            self.dataOut_out(0, value)

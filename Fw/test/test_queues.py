@@ -1,46 +1,221 @@
-"""Queues under bursts: FPP `block` waits in order without loss, a waiting message gets room only
-after the handler that made it, the threads of one instant interleave, and the runtime's
-`deliver` holds an input thread back while messages wait (back-pressure)."""
+"""Queues under bursts: FPP `block` suspends the sending thread in virtual time until there is
+room (Fw/threads.py), so a queue never holds more than its depth; a sender on no thread
+asserts; the receiver's own follow-on messages take the room its handler made; waits that
+would deadlock assert; guarded ports exclude a second thread while the first waits inside;
+the runtime's `deliver` holds an input OS thread while its callback waits (back-pressure)."""
 import threading
 import time
 
-from Fw.component import MessageQueue
+import pytest
+
+from Fw.component import QueueFullAssert
+from Fw.packets import build_command
 from Fw.runtime import Runtime
+from Fw.threads import CannotWait
+from Fw.test.kitchen import QueuedRelay, Relay
 from Svc.CmdDispatcher.CmdDispatcher import CmdDispatcher
 from Svc.EventManager.EventManager import EventManager
-from Fw.packets import build_command
 
 
-def test_block_waits_in_order_and_never_overtakes():
-    queue = MessageQueue(2)
-    for i in range(5):
-        assert queue.put(0, ("m", i), "block")
-    assert len(queue) == 2 and queue.waiting == 3
-    out = []
-    while len(queue):
-        out.append(queue.get()[1])
-        queue.admit()
-    assert out == [0, 1, 2, 3, 4] and queue.waiting == 0
+def test_a_depth_4_queue_never_holds_more_than_4():
+    """1,000 messages from one sender into a queue of 4: the sender is held back at every put
+    until the receiver's thread has taken one, and nothing is lost or reordered."""
+    runtime = Runtime()
+    taken = []
+    receiver = Relay("receiver", 4, on_data=lambda relay, value: taken.append(value))
+    receiver.start(runtime)
+    entry = receiver.input_entry("dataIn", 0)
+    held = []
+
+    def sender():
+        for i in range(1000):
+            entry(i)
+            held.append(i + 1 - len(taken))   # sent but not yet taken: what the queue holds
+    runtime.thread(sender)
+    runtime.run_for(1000)
+    assert taken == list(range(1000))
+    assert max(held) == 4 and receiver.queue.high_water == 4
+    assert receiver.queue.blocked_puts >= 996 and receiver.queue.waiting == 0
 
 
-def test_block_waits_are_admitted_after_the_handler():
-    """The handler's own follow-on message (an assert port) finds the room it just made."""
-    queue = MessageQueue(2)
+def test_a_blocked_sender_resumes_in_time_order_and_its_later_outputs_follow_the_put():
+    """The receiver takes one message every 100 µs: the sender's fifth put returns at 100 µs,
+    right after the first take, and what the sender does after its last put comes after it."""
+    runtime = Runtime()
+    trace = []
+    receiver = QueuedRelay("receiver", 4)
+    receiver.set_output("dataOut", 0, lambda value: trace.append((runtime.now_us, "taken", value)))
+    receiver.start(runtime)
+    runtime.every(100, receiver.dispatch_one)
+
+    def burst(sender, value):
+        for i in range(8):
+            sender.dataOut_out(0, i)
+            trace.append((runtime.now_us, "sent", i))
+        sender.dataOut_out(1, 99)
+    sender = Relay("sender", on_data=burst)
+    sender.set_output("dataOut", 0, receiver.input_entry("dataIn", 0))
+    sender.set_output("dataOut", 1, lambda value: trace.append((runtime.now_us, "after", value)))
+    sender.start(runtime)
+    sender.input_entry("dataIn", 0)(0)
+    runtime.run_for(1000)
+    assert trace == [(0, "sent", 0), (0, "sent", 1), (0, "sent", 2), (0, "sent", 3),
+                     (100, "taken", 0), (100, "sent", 4), (200, "taken", 1), (200, "sent", 5),
+                     (300, "taken", 2), (300, "sent", 6), (400, "taken", 3), (400, "sent", 7),
+                     (400, "after", 99), (500, "taken", 4), (600, "taken", 5),
+                     (700, "taken", 6), (800, "taken", 7)]
+
+
+def test_a_sender_on_no_thread_gets_the_assertion():
+    """A direct call (a test, a tick, start-up) cannot wait: a full `block` queue asserts,
+    naming the queue and the port, and the queue keeps its bound."""
+    receiver = Relay("receiver", 4)
+    receiver.start(Runtime())
+    entry = receiver.input_entry("dataIn", 0)
     for i in range(4):
-        queue.put(0, ("packet", i), "block")
-    queue.get()
-    queue.put(10, ("own command",), "assert")     # inside the handler: room is still there
-    queue.admit()
-    assert queue.get() == ("own command",)         # and it goes first (priority)
-    notes = []
-    queue.on_waiting = notes.append
-    queue.admit()
-    assert queue.waiting == 1 and notes == [-1]
+        entry(i)
+    with pytest.raises(QueueFullAssert, match=r"receiver: queue full \(depth 4\) at `block` "
+                                              r"port dataIn: the caller is on no thread"):
+        entry(4)
+    assert len(receiver.queue) == 4
+
+
+def test_a_timer_callback_waits_for_room():
+    runtime = Runtime()
+    receiver = QueuedRelay("receiver", 1)
+    receiver.start(runtime)
+    entry = receiver.input_entry("dataIn", 0)
+    entry(0)
+    returned = []
+    runtime.after(10, lambda: (entry(5), returned.append(runtime.now_us)))
+    runtime.after(100, receiver.dispatch_one)
+    runtime.run_for(50)
+    assert returned == [] and receiver.queue.waiting == 1
+    runtime.run_for(100)
+    assert returned == [100] and receiver.taken == [0] and len(receiver.queue) == 1
+
+
+def test_the_receivers_own_follow_on_message_takes_the_room_its_handler_made():
+    """Its thread could never wait for itself: its message goes in ahead of a waiting sender."""
+    runtime = Runtime()
+    order = []
+
+    def handle(relay, value):
+        order.append(value)
+        if value == 0:
+            relay.dataOut_out(0, 100)
+    receiver = Relay("receiver", 2, on_data=handle)
+    receiver.set_output("dataOut", 0, receiver.input_entry("dataIn", 0))
+    receiver.start(runtime)
+    entry = receiver.input_entry("dataIn", 0)
+    runtime.thread(lambda: [entry(i) for i in range(4)])
+    runtime.run_for(100)
+    assert order == [0, 1, 100, 2, 3]
+
+
+def test_a_thread_that_would_wait_for_itself_asserts():
+    runtime = Runtime()
+
+    def handle(relay, value):
+        if value == 0:
+            relay.dataOut_out(0, 100)     # takes the room it just made
+            relay.dataOut_out(0, 101)     # full, and only this thread empties it
+    receiver = Relay("receiver", 1, on_data=handle)
+    receiver.set_output("dataOut", 0, receiver.input_entry("dataIn", 0))
+    receiver.start(runtime)
+    receiver.input_entry("dataIn", 0)(0)
+    with pytest.raises(QueueFullAssert, match="receiver thread waiting here would deadlock"):
+        runtime.run_for(10)
+
+
+def test_two_threads_waiting_for_each_other_assert_instead_of_hanging():
+    runtime = Runtime()
+
+    def twice(relay, value):
+        relay.dataOut_out(0, value)
+        relay.dataOut_out(0, value)
+    a, b = Relay("a", 1, on_data=twice), Relay("b", 1, on_data=twice)
+    a.set_output("dataOut", 0, b.input_entry("dataIn", 0))
+    b.set_output("dataOut", 0, a.input_entry("dataIn", 0))
+    for relay in (a, b):
+        relay.start(runtime)
+    a.input_entry("dataIn", 0)(1)
+    b.input_entry("dataIn", 0)(2)
+    with pytest.raises(QueueFullAssert, match="would deadlock"):
+        runtime.run_for(10)
+
+
+def test_a_receiver_powered_off_releases_its_waiting_senders():
+    runtime = Runtime()
+    receiver = QueuedRelay("receiver", 1)
+    receiver.start(runtime)
+    entry = receiver.input_entry("dataIn", 0)
+    done = []
+    runtime.thread(lambda: (entry(0), entry(1), done.append(runtime.now_us)))
+    runtime.run_for(10)
+    assert done == [] and receiver.queue.waiting == 1
+    receiver.halt()
+    runtime.run_for(10)
+    assert done == [10] and len(receiver.queue) == 1 and receiver.queue.waiting == 0
+
+
+def test_a_sender_powered_off_while_waiting_never_goes_on():
+    runtime = Runtime()
+    receiver = QueuedRelay("receiver", 1)
+    receiver.start(runtime)
+    after = []
+
+    def burst(sender, value):
+        sender.dataOut_out(0, 1)
+        sender.dataOut_out(0, 2)          # waits
+        after.append(value)
+    sender = Relay("sender", on_data=burst)
+    sender.set_output("dataOut", 0, receiver.input_entry("dataIn", 0))
+    sender.start(runtime)
+    sender.input_entry("dataIn", 0)(7)
+    runtime.run_for(10)
+    assert receiver.queue.waiting == 1
+    sender.halt()
+    runtime.run_for(10)
+    receiver.dispatch_all()
+    runtime.run_for(10)
+    assert after == [] and receiver.taken == [1] and sender._sim_thread.dead
+    assert receiver.queue.waiting == 0
+
+
+def test_a_guarded_port_excludes_a_second_thread_while_the_first_waits_inside():
+    runtime = Runtime()
+    trace = []
+    receiver = QueuedRelay("receiver", 1)
+    receiver.start(runtime)
+    receiver.input_entry("dataIn", 0)(0)          # full
+
+    def inside(relay, value):
+        trace.append(("in", value))
+        relay.dataOut_out(1, value)               # waits for room, holding the mutex
+        trace.append(("out", value))
+    guard = Relay("guard", on_guarded=inside)
+    guard.set_output("dataOut", 1, receiver.input_entry("dataIn", 0))
+    guard.start(runtime)
+    port = guard.input_entry("guardedIn", 0)
+    runtime.thread(port, 1)
+    runtime.thread(port, 2)
+    runtime.run_for(10)
+    assert trace == [("in", 1)]
+    with pytest.raises(CannotWait, match="guard: a guarded port is held by"):
+        port(3)                                    # a caller on no thread cannot wait for it
+    receiver.dispatch_one()
+    runtime.run_for(10)
+    assert trace == [("in", 1), ("out", 1), ("in", 2)]
+    receiver.dispatch_one()
+    runtime.run_for(10)
+    assert trace == [("in", 1), ("out", 1), ("in", 2), ("out", 2)]
 
 
 def test_a_burst_into_the_dispatcher_is_not_lost_and_events_keep_up():
-    """200 commands in one go into a queue of 64: all complete and the event manager's
-    queue (depth 256, which drops when full) never overflows: the threads interleave."""
+    """200 commands from one sender into a queue of 64: all complete, the queue never holds
+    more than 64, and the event manager's queue (depth 256, which drops when full) never
+    overflows: the threads interleave."""
     runtime = Runtime()
     dispatcher = CmdDispatcher("cmdDisp", 0x100, 64)
     events = EventManager("eventManager", 0x200, 256)
@@ -56,37 +231,40 @@ def test_a_burst_into_the_dispatcher_is_not_lost_and_events_keep_up():
     for opcode in dispatcher.registeredOpcodes():
         dispatcher.compCmdReg_handler(0, opcode)
     no_op = build_command(dispatcher.opcode("CMD_NO_OP"), b"")
-    for context in range(200):
-        dispatcher.seqCmdBuff_handlerBase(0, no_op, context)
+    send = dispatcher.input_entry("seqCmdBuff", 0)
+    runtime.thread(lambda: [send(no_op, context) for context in range(200)])
     runtime.run_for(1000)
     assert answered == [(c, "OK") for c in range(200)]
-    assert events.events_dropped == 0 and runtime.waiting == 0
+    assert events.events_dropped == 0 and dispatcher.queue.high_water <= 64
+    assert dispatcher.queue.blocked_puts > 0 and dispatcher.queue.waiting == 0
 
 
-def test_deliver_holds_the_calling_thread_while_messages_wait():
+def test_deliver_holds_the_calling_thread_while_its_callback_waits_for_room():
     runtime = Runtime()
-    queue = MessageQueue(1)
-    queue.on_waiting = runtime.note_waiting
-    queue.put(0, ("a",), "block")
-    queue.put(0, ("b",), "block")           # waits: the runtime holds back input
-    assert runtime.waiting == 1
+    receiver = QueuedRelay("receiver", 1)
+    receiver.start(runtime)
+    entry = receiver.input_entry("dataIn", 0)
+    entry(0)
     ran, returned = threading.Event(), threading.Event()
-    thread = threading.Thread(target=lambda: (runtime.deliver(ran.set), returned.set()))
+    thread = threading.Thread(target=lambda: (runtime.deliver(lambda: (entry(1), ran.set())),
+                                              returned.set()))
     thread.start()
+    for _ in range(500):                    # until the thread has handed its call over
+        if runtime._posted:
+            break
+        time.sleep(0.01)
     runtime.enable_external_input()
-    runtime.run_for(10_000)                 # the delivery runs...
-    assert ran.is_set()
-    time.sleep(0.2)
-    assert not returned.is_set()            # ...but its thread waits for room
-    queue.get()
-    queue.admit()
+    runtime.run_for(10_000)
+    assert receiver.queue.waiting == 1      # the delivery runs, and waits for room inside...
+    assert not ran.is_set() and not returned.is_set()   # ...with its OS thread held
+    receiver.dispatch_one()
+    runtime.run_for(10_000)
     thread.join(5)
-    assert returned.is_set()
+    assert ran.is_set() and returned.is_set() and receiver.taken == [0]
 
 
 def test_deliver_gives_up_when_told_to_stop():
     runtime = Runtime()
-    runtime.note_waiting(1)
     stop = threading.Event()
     stop.set()
     assert runtime.deliver(lambda: None, stop=stop) is False
