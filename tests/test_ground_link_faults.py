@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from Drv.TcpClient.TcpClient import RECV_SIZE
+from Drv.TcpClient.TcpClient import RECV_SIZE, TcpClient
 from Fw.packets import apid, build_command, constant
 from Fw.runtime import Runtime
 from Fw.settings import load_settings
@@ -159,37 +159,46 @@ def send_all(sock, data):
 
 
 def test_a_burst_larger_than_the_dispatcher_queue_loses_no_command(link):
-    """200 NO_OPs in one TCP write (the dispatcher's queue holds 64): each one completes."""
+    """200 NO_OPs in one TCP write (the dispatcher's queue holds 64): each one completes; the
+    link's reader waited inside its port call for room, and the queue kept its bound."""
     burst = b"".join(link.frame(no_op(link)) for _ in range(200))
     link.conn.sendall(burst)
     assert link.pump(completes(link, 200), wall_timeout=20)
     assert "cmdDisp.TooManyCommands" not in link.events
-    assert link.runtime.faults == [] and link.runtime.waiting == 0
+    queue = link.deployment["cmdDisp"].queue
+    assert link.runtime.faults == [] and queue.waiting == 0
+    assert queue.blocked_puts > 0 and queue.high_water <= queue.depth
 
 
 @pytest.mark.parametrize("link", [FPRIME], indirect=True)
 def test_a_burst_waits_in_tcp_instead_of_piling_up_in_the_flight_side(link):
-    """Back-pressure reaches the reader: while the dispatcher's queue is full the reader stops
-    reading, so most of a large burst is still in the socket, not in flight-side memory."""
+    """Back-pressure reaches the reader: while the dispatcher's queue is full the reader's
+    thread waits inside its port call and does not read, so most of a large burst is still in
+    the socket, not in flight-side memory: at most one read's worth of commands was ever read
+    from TCP and not yet in the dispatcher's queue."""
     count = 1200   # more than one 16 KiB read holds
     burst = b"".join(link.frame(no_op(link)) for _ in range(count))
-    peak = []
-    note = link.runtime.note_waiting
+    size = len(link.frame(no_op(link)))
+    tcp = next(c for c in link.deployment.instances.values() if isinstance(c, TcpClient))
+    queue = link.deployment["cmdDisp"].queue
+    put, queued, ahead = queue.put, [0], []
 
-    def noting(delta):
-        note(delta)
-        peak.append(link.runtime.waiting)
-    link.deployment["cmdDisp"].queue.on_waiting = noting
+    def noting(priority, message, queue_full, port="?"):
+        done = put(priority, message, queue_full, port)
+        if port == "seqCmdBuff":
+            queued[0] += 1
+            ahead.append(tcp.bytes_received // size - queued[0])
+        return done
+    queue.put = noting
     sock = link.conn
     link.conn = DrainedDownlink(sock)
     sender = threading.Thread(target=send_all, args=(sock, burst))
     sender.start()
     link.pump(completes(link, count), wall_timeout=60)
     sender.join(5)
-    peak = max(peak, default=0)
     assert link.events.count("cmdDisp.OpCodeCompleted") == count
-    # At most one read's worth of commands ever waited outside the queue.
-    assert 0 < peak <= RECV_SIZE // len(link.frame(no_op(link))) + 1
+    assert queued[0] == count and queue.high_water <= queue.depth
+    assert 0 < max(ahead) <= RECV_SIZE // size + 1
 
 
 @pytest.mark.parametrize("link", [FPRIME], indirect=True)

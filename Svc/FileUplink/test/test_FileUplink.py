@@ -14,6 +14,7 @@ from fprime_gds.common.files.helpers import CFDPChecksum
 from fprime_gds.common.files.uplinker import FileUplinker
 from fprime_gds.common.handlers import DataHandler
 
+from Fw.component import QueueFullAssert
 from Fw.packets import apid, descriptor_codec
 from Fw.runtime import Runtime
 from Fw.tester import tester_for
@@ -496,16 +497,45 @@ def test_temporary_file_that_cannot_be_created(t, storage):
 
 def test_active_thread_takes_a_burst_larger_than_its_queue_without_loss(storage):
     """The link may hand over many packets before the component's thread runs: the ports
-    are `block`, so a full queue holds the sender's packets back instead of dropping them."""
+    are `block`, so a full queue holds the sender back (each call returns only once its packet
+    is in the queue, which never holds more than its 4) instead of dropping one."""
     runtime = Runtime()
     component = FileUplink("fileUplink", BASE, queue_depth=4)
     component.configure(storage_root=storage)
     t = tester_for(component, runtime)
     component.start(runtime)
+    taken = []
+    dispatch = component.dispatch_one
+    component.dispatch_one = lambda: taken.append(1) or dispatch()
     data = random.Random(99).randbytes(256 * 30)
-    for wire in gds_packets(data, "burst.bin"):
-        t.invoke_to_comIn(0, wire, 0)
-    assert not (storage / "burst.bin").exists()
+    wires = gds_packets(data, "burst.bin")
+    held = []
+
+    def link():   # the sender, on a thread of its own (the router's caller: the link's reader)
+        for sent, wire in enumerate(wires, 1):
+            t.invoke_to_comIn(0, wire, 0)
+            held.append(sent - len(taken))
+    runtime.thread(link)
     runtime.run_for(1_000)
     assert (storage / "burst.bin").read_bytes() == data
+    assert len(wires) > 30 and max(held) == 4 and component.queue.high_water == 4
+    assert component.queue.blocked_puts >= len(wires) - 4
     assert warning_names(t) == []
+
+
+def test_a_burst_from_a_caller_that_cannot_wait_asserts(storage):
+    """F Prime asserts where a blocking send cannot block: a direct call on no thread finds
+    the queue full at the fifth packet; the four queued ones are still taken."""
+    runtime = Runtime()
+    component = FileUplink("fileUplink", BASE, queue_depth=4)
+    component.configure(storage_root=storage)
+    t = tester_for(component, runtime)
+    component.start(runtime)
+    wires = gds_packets(random.Random(98).randbytes(256 * 10), "burst.bin")
+    for wire in wires[:4]:
+        t.invoke_to_comIn(0, wire, 0)
+    with pytest.raises(QueueFullAssert, match="fileUplink: queue full .depth 4. at `block` "
+                                              "port comIn"):
+        t.invoke_to_comIn(0, wires[4], 0)
+    runtime.run_for(1_000)
+    assert len(component.queue) == 0 and warning_names(t) == []
