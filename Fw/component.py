@@ -477,6 +477,9 @@ class ComponentBase:
             self._guard_wake()
             raise
         waiters.remove(ticket)
+        ticker = thread.runtime._ticker
+        if ticker is not None:
+            ticker.wake_all()   # it goes on: rate groups look again (see MessageQueue)
 
     def _guard_wake(self) -> None:
         waiters = self._guard_waiters

@@ -20,8 +20,9 @@ from Fw.component import component_base
 TcpClientComponentBase = component_base("Drv.TcpClient")
 
 SEND_BUFFER_LIMIT = 1 << 20
-# Bytes read at once: with the wait for room after each read, this bounds what a burst can
-# put in front of the flight side before TCP's flow control holds the ground back.
+# Bytes read at once: the reader waits inside each delivery while a `block` queue is full, so
+# this bounds what a burst can put in front of the flight side before TCP's flow control holds
+# the ground back.
 RECV_SIZE = 16384
 
 
