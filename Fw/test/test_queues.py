@@ -8,11 +8,12 @@ import time
 
 import pytest
 
-from Fw.component import QueueFullAssert
+from Fw.component import BUSY, UNTIL_INPUT, QueueFullAssert
 from Fw.packets import build_command
 from Fw.runtime import Runtime
 from Fw.threads import CannotWait
 from Fw.test.kitchen import QueuedRelay, Relay
+from Fw.test.test_ticks import Client
 from Svc.CmdDispatcher.CmdDispatcher import CmdDispatcher
 from Svc.EventManager.EventManager import EventManager
 
@@ -210,6 +211,36 @@ def test_a_guarded_port_excludes_a_second_thread_while_the_first_waits_inside():
     receiver.dispatch_one()
     runtime.run_for(10)
     assert trace == [("in", 1), ("out", 1), ("in", 2), ("out", 2)]
+
+
+def test_a_thread_waiting_inside_a_call_is_busy_and_wakes_the_rate_groups_when_it_goes_on():
+    """Skipping idle cycles stays exact: a component whose thread waits is BUSY to its rate
+    group, and a thread that goes on (changing whatever it is in the middle of) makes every
+    skipping clock look again at its next tick."""
+    runtime = Runtime()
+    client = Client(runtime)
+    client.idle_until = float("inf")          # idle until an input
+    asked = []
+    horizon = client.clock_horizon
+    client.clock_horizon = lambda tick_us, period_us: (asked.append(tick_us),
+                                                       horizon(tick_us, period_us))[1]
+    runtime.ticker.add(client, 100_000, skip=True)
+    receiver = QueuedRelay("receiver", 1)
+    receiver.start(runtime)
+    entry = receiver.input_entry("dataIn", 0)
+    entry(0)
+    sender = Relay("sender")
+    sender.idle_until = lambda port: UNTIL_INPUT
+    sender.set_output("dataOut", 0, entry)
+    sender.start(runtime)
+    sender.input_entry("dataIn", 0)(1)
+    runtime.after(250_000, receiver.dispatch_one)
+    runtime.run_for(150_000)
+    assert sender.sched_idle_until("dataIn") == BUSY      # waiting inside its handler
+    assert asked == [100_000]
+    runtime.run_for(300_000)
+    assert asked == [100_000, 300_000]                      # woken when the sender went on
+    assert sender.sched_idle_until("dataIn") == UNTIL_INPUT
 
 
 def test_a_burst_into_the_dispatcher_is_not_lost_and_events_keep_up():
