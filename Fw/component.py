@@ -25,7 +25,7 @@ from greenlet import getcurrent
 from Fw.packets import model_enum
 from Fw.spec import (CommandSpec, ComponentSpec, EventSpec, PortSpec, build_spec,
                      format_event, spec_for)
-from Fw.threads import CannotWait, SimThread, current_thread, drive, would_deadlock
+from Fw.threads import CannotWait, Loop, ThreadHalted, current_loop, wait_here, would_deadlock
 from Fw.time import Time
 from Fw.types import SerializationError, deserialize_args, serialize_args, truncate_utf8
 
@@ -82,8 +82,8 @@ class MessageQueue:
         self._waiters: collections.deque = collections.deque()
         self.closed = False
         self.on_put: Callable[[], None] | None = None
-        # The thread that takes messages out (an active component's): what a waiting sender
-        # depends on, for the deadlock check.
+        # The active component whose thread takes messages out: what a waiting sender
+        # depends on (the deadlock check).
         self._fw_blocker = None
 
     def __len__(self) -> int:
@@ -113,28 +113,31 @@ class MessageQueue:
                               f"(queue-full behaviour `assert`)")
 
     def _put_blocking(self, priority: int, message: tuple, port: str) -> bool:
-        thread = current_thread()
+        loop = current_loop()
+        runtime = loop.runtime if loop is not None else None
+        own = runtime is not None and runtime._running is self._fw_blocker is not None
         room = len(self._heap) < self.depth
         if self.closed:
             return False
-        if room and (thread is None or thread is self._fw_blocker):
+        if room and (loop is None or own):
             return self._push(priority, message)   # the waiters are others': no reason to wait
         where = f"{self.name}: queue full (depth {self.depth}) at `block` port {port}"
-        if thread is None:
+        if loop is None or not runtime.may_wait:
             raise QueueFullAssert(f"{where}: the caller is on no thread of the simulation "
                                   f"and cannot wait (send from an active component, a timer or "
                                   f"Runtime.thread)")
-        if thread is self._fw_blocker or would_deadlock(thread, self):
-            raise QueueFullAssert(f"{where}: {thread.name} waiting here would deadlock "
+        if own or would_deadlock(runtime, self):
+            who = runtime._running.name + " thread" if runtime._running is not None else "a thread"
+            raise QueueFullAssert(f"{where}: {who} waiting here would deadlock "
                                   f"(it is, or waits for, the thread that empties this queue)")
         self.blocked_puts += 1
-        ticket = [thread, None]
+        ticket = [loop, None]
         self._waiters.append(ticket)
         try:
             while not self.closed and (self._waiters[0] is not ticket
                                        or len(self._heap) >= self.depth):
-                ticket[1] = thread.runtime.event()
-                thread.block_on(self, ticket[1])
+                ticket[1] = runtime.event()
+                wait_here(runtime, self, ticket[1])
         except BaseException:   # its thread was powered off: the next one may go in
             self._waiters.remove(ticket)
             self._wake_next()
@@ -142,9 +145,8 @@ class MessageQueue:
         self._waiters.remove(ticket)
         # Whatever the others did meanwhile (a tick, a rate group asking), this thread's
         # components now go on: the rate groups that skip idle cycles must look again.
-        ticker = thread.runtime._ticker
-        if ticker is not None:
-            ticker.wake_all()
+        if runtime._ticker is not None:
+            runtime._ticker.wake_all()
         if self.closed:
             return False
         return self._push(priority, message)
@@ -197,7 +199,7 @@ class ComponentBase:
         self._guard_waiters: collections.deque | None = None
         self.queue = (MessageQueue(queue_depth or self.DEFAULT_QUEUE_DEPTH, name)
                       if self.SPEC.kind != "passive" else None)
-        self._sim_thread: SimThread | None = None
+        self._blocked_in: Loop | None = None   # the loop its thread waits in, inside a call
         self._tlm_last: dict[int, bytes] = {}
         self._throttle: dict[int, list] = {}
         self._params: dict[int, list] = {pid: [p.default, PARAM_UNINIT]
@@ -308,7 +310,7 @@ class ComponentBase:
             self._idle_watchers.add(waker)
         if self.queue is not None and len(self.queue):
             return BUSY
-        if self._sim_thread is not None and self._sim_thread.waiting_on is not None:
+        if self._blocked_in is not None:
             return BUSY   # its thread waits inside a call: it goes on when that returns
         return self.idle_until(port)
 
@@ -333,6 +335,7 @@ class ComponentBase:
         if self.SPEC.kind == "active":
             self._thread_wakeup = runtime.event()
             self.queue.on_put = self._wake
+            self.queue._fw_blocker = self
             runtime.process(self._thread())
 
     def _wake(self) -> None:
@@ -344,8 +347,11 @@ class ComponentBase:
         self.halted = True
         if self.queue is not None:
             self.queue.close()          # senders waiting for room go on; their messages are lost
-        if self._sim_thread is not None:
-            self._sim_thread.halt()     # waiting inside a call: unwound, never resumed
+        loop = self._blocked_in
+        if loop is not None:            # its thread waits inside a call: unwound, never resumed
+            loop.halted = True
+            if not loop.waiting_event.triggered:
+                loop.waiting_event.succeed()
         self._wake()
 
     def preamble(self) -> None:
@@ -367,27 +373,34 @@ class ComponentBase:
             cls.preamble = preamble
 
     def _thread(self):
-        """The SimPy process of the component's thread: its loop runs in a greenlet
-        (Fw/threads.py), so a handler can wait inside a port call (a full `block` queue)."""
-        thread = SimThread(self.runtime, f"{self.name} thread", self._thread_loop)
-        self._sim_thread = self.queue._fw_blocker = thread
-        yield from drive(thread)
-
-    def _thread_loop(self) -> None:
-        wait = self._sim_thread.wait
-        if not self.halted and not getattr(self, "_preamble_ran", False):
-            self.runtime.guarded(f"{self.name}.preamble", self.preamble)
-        while not self.halted:
-            if not len(self.queue):
-                self._thread_wakeup = self.runtime.event()
-                wait(self._thread_wakeup)
-                continue
-            self.runtime.guarded(self.name, self.dispatch_one)
-            if len(self.queue):
-                # More to do: the other threads of this instant run first, as an OS would
-                # interleave them, so a burst here cannot overrun the queues it feeds (the
-                # event manager's) before they get a turn.
-                wait(self.runtime.timeout(0))
+        """The component's thread (a SimPy process). While it runs a message it is the
+        runtime's `_running` thread: a handler that waits inside a port call (a full `block`
+        queue) suspends it there (Fw/threads.py)."""
+        runtime = self.runtime
+        try:
+            if not self.halted and not getattr(self, "_preamble_ran", False):
+                runtime._running = self
+                try:
+                    runtime.guarded(f"{self.name}.preamble", self.preamble)
+                finally:
+                    runtime._running = None
+            while not self.halted:
+                if not len(self.queue):
+                    self._thread_wakeup = runtime.event()
+                    yield self._thread_wakeup
+                    continue
+                runtime._running = self
+                try:
+                    runtime.guarded(self.name, self.dispatch_one)
+                finally:
+                    runtime._running = None
+                if len(self.queue):
+                    # More to do: the other threads of this instant run first, as an OS would
+                    # interleave them, so a burst here cannot overrun the queues it feeds (the
+                    # event manager's) before they get a turn.
+                    yield runtime.timeout(0)
+        except ThreadHalted:
+            return   # powered off while waiting inside a call
 
     def dispatch_one(self) -> bool:
         """Handles one queued message; False if the queue was empty."""
@@ -453,33 +466,33 @@ class ComponentBase:
     def _guard_enter(self, me) -> None:
         """Another thread is inside one of my guarded ports (it waits in there): wait, in
         order, until it leaves, as for F Prime's mutex."""
-        thread = me if isinstance(me, SimThread) else None
-        if thread is None and self._guard_owner is None:
+        runtime = self.runtime
+        can_wait = isinstance(me, Loop) and runtime is not None and runtime.may_wait
+        if not can_wait and self._guard_owner is None:
             return   # only threads about to go in wait: no reason for this caller to
         where = (f"{self.name}: a guarded port is held by "
                  f"{getattr(self._guard_owner, 'name', 'a caller on no thread')}")
-        if thread is None:
+        if not can_wait:
             raise CannotWait(f"{where}; the caller is on no thread of the simulation and "
                              f"cannot wait for it")
-        if would_deadlock(thread, self):
-            raise CannotWait(f"{where}; {thread.name} waiting for it would deadlock")
+        if would_deadlock(runtime, self):
+            raise CannotWait(f"{where}; waiting for it would deadlock")
         if self._guard_waiters is None:
             self._guard_waiters = collections.deque()
         waiters = self._guard_waiters
-        ticket = [thread, None]
+        ticket = [me, None]
         waiters.append(ticket)
         try:
             while self._guard_owner is not None or waiters[0] is not ticket:
-                ticket[1] = thread.runtime.event()
-                thread.block_on(self, ticket[1])
+                ticket[1] = runtime.event()
+                wait_here(runtime, self, ticket[1])
         except BaseException:
             waiters.remove(ticket)
             self._guard_wake()
             raise
         waiters.remove(ticket)
-        ticker = thread.runtime._ticker
-        if ticker is not None:
-            ticker.wake_all()   # it goes on: rate groups look again (see MessageQueue)
+        if runtime._ticker is not None:
+            runtime._ticker.wake_all()   # it goes on: rate groups look again (see MessageQueue)
 
     def _guard_wake(self) -> None:
         waiters = self._guard_waiters

@@ -7,10 +7,9 @@ other threads (the TCP link) hand work to the scheduler through `post`, which
 a poller drains inside the simulation so components only ever run on the
 scheduler's thread.
 
-Component code runs on threads of the model (Fw/threads.py: greenlets driven by SimPy
-processes), so it can wait inside a port call in virtual time (a full `block` queue): an
-active component's thread, each timer callback and each posted callback (as if on a thread
-of its own), and `thread(fn)`.
+Code run by the scheduler can wait inside a port call in virtual time (a full `block` queue,
+a guarded port another thread is in): the scheduler's loop runs in a greenlet that becomes
+the waiting thread while a fresh one carries on (Fw/threads.py).
 
 Rate-group drivers take their base tick from the runtime's `ticker` (Fw/ticks.py), which in
 virtual and paced time alike lets idle rate-group cycles go by without running them.
@@ -24,9 +23,10 @@ from typing import Callable, Generator
 
 import simpy
 import simpy.rt
+from simpy.core import URGENT, StopSimulation
 
 import Fw.time
-from Fw.threads import SimThread, Workers, drive
+from Fw.threads import HandOver, Loop
 from Fw.time import Time
 
 log = logging.getLogger("Fw.runtime")
@@ -43,21 +43,28 @@ def seconds(value: float) -> int:
 
 
 class _CountingEnvironment(simpy.Environment):
-    """SimPy's environment, counting the events it processes (the benchmark's measure of work)."""
+    """SimPy's environment, counting the events it processes (the benchmark's measure of work);
+    after an event, a thread whose wait has ended takes the loop over (Fw/threads.py)."""
 
     events_processed = 0
+    fw_ready: list
 
     def step(self) -> None:
         self.events_processed += 1
         simpy.Environment.step(self)
+        if self.fw_ready:
+            raise HandOver(self.fw_ready.pop(0))
 
 
 class _CountingRealtimeEnvironment(simpy.rt.RealtimeEnvironment):
     events_processed = 0
+    fw_ready: list
 
     def step(self) -> None:
         self.events_processed += 1
         simpy.rt.RealtimeEnvironment.step(self)
+        if self.fw_ready:
+            raise HandOver(self.fw_ready.pop(0))
 
 
 def _wake_owner(callback: Callable) -> None:
@@ -91,6 +98,8 @@ class Runtime:
             self.env = _CountingRealtimeEnvironment(factor=1e-6 / acceleration, strict=False)
         else:
             self.env = _CountingEnvironment()
+        # Threads whose wait has ended, in order: each takes the loop over after an event.
+        self.env.fw_ready = []
         if epoch_s is None:
             import time as _time
             epoch_s = int(_time.time()) if paced else DEFAULT_EPOCH_S
@@ -105,8 +114,12 @@ class Runtime:
         # flight computer would after an assert's reset of one task); a test run stops on it.
         self.keep_running = paced if keep_running is None else keep_running
         self.faults: list[tuple[str, BaseException]] = []
-        # Threads for timer and posted callbacks (each may wait, as on a thread of its own).
-        self._workers = Workers(self)
+        # The active component whose thread runs now (None: a timer, a posted callback...),
+        # the current run's end (a thread that waits has the loop carried on to it), and
+        # whether code that runs now may wait at all (not in a rate-group tick).
+        self._running = None
+        self._until: simpy.Event | None = None
+        self.may_wait = True
         self._ticker = None
         self._time_of_us = None
         self._time: Time | None = None
@@ -167,8 +180,7 @@ class Runtime:
             if not timer.cancelled:
                 timer.fired = True
                 _wake_owner(callback)
-                where = getattr(callback, "__qualname__", "timer")
-                self._workers.call(where, self.guarded, where, callback, *args)
+                self.guarded(getattr(callback, "__qualname__", "timer"), callback, *args)
         self.env.timeout(int(delay_us)).callbacks.append(fire)
         return timer
 
@@ -177,37 +189,30 @@ class Runtime:
         if period_us <= 0:
             raise ValueError(f"period must be positive, got {period_us}")
         timer = Timer()
-        where = getattr(callback, "__qualname__", "timer")
 
-        def loop(thread):   # a thread of its own: a call that waits delays the next period
+        def loop():
             while not timer.cancelled:
-                thread.wait(self.env.timeout(int(period_us)))
+                yield self.env.timeout(int(period_us))
                 if not timer.cancelled:
                     _wake_owner(callback)
-                    self.guarded(where, callback, *args)
-
-        def run():
-            thread = SimThread(self, where)
-            thread.set_job(loop, thread)
-            yield from drive(thread)
-        self.env.process(run())
+                    self.guarded(getattr(callback, "__qualname__", "timer"), callback, *args)
+        self.env.process(loop())
         return timer
-
-    def thread(self, fn: Callable, *args, name: str | None = None) -> simpy.Process:
-        """Runs fn(*args) as a thread of its own from now (in virtual time), one that can wait
-        inside a port call (a full `block` queue), as a sender of a simulation or a test.
-        The process it returns fires when fn has returned."""
-        def run():
-            thread = SimThread(self, name or getattr(fn, "__qualname__", "thread"),
-                               self.guarded, name or "thread", fn, *args)
-            yield from drive(thread)
-        return self.env.process(run())
 
     # ------------------------------------------------- other threads -> scheduler
     def post(self, callback: Callable, *args) -> None:
         """Thread-safe: runs callback(*args) in the simulation soon, as if on the posting
         thread (it may wait inside a port call; later posts do not wait for it)."""
         self._posted.append((callback, args))
+
+    def thread(self, fn: Callable, *args) -> simpy.Process:
+        """Runs fn(*args) from now (in virtual time) as a thread of its own, one that can
+        wait inside a port call (a full `block` queue): a sender of a simulation or a test.
+        The process it returns fires when fn has returned."""
+        def run():
+            self.guarded(getattr(fn, "__qualname__", "thread"), fn, *args)
+            yield from ()
+        return self.env.process(run())
 
     def deliver(self, callback: Callable, *args, stop: threading.Event | None = None,
                 poll_s: float = 0.05) -> bool:
@@ -236,30 +241,57 @@ class Runtime:
             return
         self._poller_started = True
 
+        def run(callback, args):
+            _wake_owner(callback)
+            self.guarded(getattr(callback, "__qualname__", "posted"), callback, *args)
+
         def poller():
             while True:
                 while self._posted:
-                    callback, args = self._posted.popleft()
-                    _wake_owner(callback)
-                    where = getattr(callback, "__qualname__", "posted")
-                    self._workers.call(where, self.guarded, where, callback, *args)
+                    # Each in an event of its own: one that waits holds back no other.
+                    event = self.env.event()
+                    event.callbacks.append(lambda _e, job=self._posted.popleft(): run(*job))
+                    event.succeed()
                 yield self.env.timeout(self.poll_us)
         self.env.process(poller())
 
     # ------------------------------------------------------------------ runs
+    def _run(self, until: simpy.Event):
+        """SimPy's run, in a loop greenlet (Fw/threads.py): whichever loop carries the run to
+        its end returns here."""
+        if until.callbacks is None:
+            return until.value   # already processed
+        until.callbacks.append(StopSimulation.callback)
+        outer, self._until = self._until, until
+        try:
+            return Loop(self, until).switch()
+        finally:
+            self._until = outer
+
+    def _at(self, until_us: int) -> simpy.Event:
+        """The event ending a run at until_us (as SimPy's own run makes it)."""
+        at = int(until_us)
+        if at <= self.env.now:
+            raise ValueError(f"until ({at}) must be greater than the current simulation time")
+        event = simpy.Event(self.env)
+        event._ok = True
+        event._value = None
+        self.env.schedule(event, URGENT, at - self.env.now)
+        return event
+
     def run_until(self, until_us: int) -> None:
-        self.env.run(until=int(until_us))
+        self._run(self._at(until_us))
 
     def run_for(self, duration_us: int) -> None:
-        self.env.run(until=self.now_us + int(duration_us))
+        self._run(self._at(self.now_us + int(duration_us)))
 
     def run_until_event(self, event: simpy.Event, limit_us: int | None = None) -> bool:
         """Runs until event fires (True) or the limit passes (False)."""
         if limit_us is None:
-            self.env.run(until=event)
+            self._run(event)
             return True
         deadline = self.env.timeout(int(limit_us))
-        self.env.run(until=self.env.any_of([event, deadline]))
+        self._run(self.env.any_of([event, deadline]))
         return event.triggered
 
     def stop(self) -> None:

@@ -2,22 +2,25 @@
 
 In F Prime a thread that invokes a `block` port whose queue is full is suspended inside the
 call until the receiver's thread makes room (and a thread that calls a guarded port another
-thread is in waits for its mutex). Here one scheduler (SimPy) runs everything, so each thread of
-the model runs in a greenlet driven by a SimPy process: waiting switches back to the scheduler
-with the SimPy event to wait for, and the process switches into the thread again when that
-event fires, in virtual time, at that point of the call.
+thread is in waits for its mutex). Here one scheduler (SimPy) runs every thread's work, one
+event at a time, so normally nothing needs switching: handlers are plain calls, as fast as
+ever. The scheduler's loop runs in a greenlet (`Loop`); when code has to wait, the loop it is
+on stops right there, inside the call, and becomes that waiting thread, and a fresh loop
+carries on with the next events. When the SimPy event the thread waits for fires, the loop
+running at that moment finishes its event and hands over to the waiting one, which goes on
+from inside its call and carries the loop on. A wait costs two greenlet switches; a call that
+does not wait costs nothing.
 
-Threads: an active component's task (`ComponentBase._thread`), a timer's callback and input
-handed over by another OS thread (`Runtime.after/every/post/deliver`: each one as if on a thread
-of its own, run by a reusable worker), and `Runtime.thread(fn)` (a sender of the simulation's or
-a test's own). Code on no thread (a rate-group tick, a test's direct call, start-up) cannot
-wait: a full `block` queue asserts there, as F Prime's would for a caller that must not block.
+Which thread is waiting: an active component's (its handler, and whatever passive code it
+called, is suspended), or that of a timer's callback, of input handed over by another OS
+thread (`Runtime.post/deliver`), or of `Runtime.thread(fn)`. Code outside the scheduler's loop
+(a test's direct call, start-up) and rate-group ticks cannot wait: a full `block` queue
+asserts there.
 """
 from __future__ import annotations
 
-from typing import Callable
-
 from greenlet import GreenletExit, getcurrent, greenlet
+from simpy.core import EmptySchedule, StopSimulation
 
 
 class ThreadHalted(GreenletExit):
@@ -28,126 +31,105 @@ class CannotWait(RuntimeError):
     """Code that is on no thread of the simulation would have to wait."""
 
 
-class SimThread(greenlet):
-    """One thread of the model. `wait(event)` (from inside it) suspends it until the SimPy
-    event fires. `waiting_on` is what it waits for (a queue's room, a guarded port): the
-    resource whose `_fw_blocker` is the thread that has to progress first (deadlock checks)."""
+class HandOver(Exception):
+    """Raised out of a finished event by the loop that hands over to a waiting thread."""
 
-    def __init__(self, runtime, name: str, fn: Callable | None = None, *args):
+    def __init__(self, target: "Loop"):
+        super().__init__()
+        self.target = target
+
+
+class Loop(greenlet):
+    """A greenlet running the scheduler's loop; one that waits inside a call is a thread.
+
+    `waiting_on` is what it waits for (a queue's room, a guarded port: a resource whose
+    `_fw_blocker` is the thread that must progress first), `component` the component whose
+    thread it is (None: a timer's, a posted callback's)."""
+
+    def __init__(self, runtime, until):
         super().__init__()
         self.runtime = runtime
-        self.name = name
+        self.until = until
         self.waiting_on = None
         self.waiting_event = None
+        self.component = None
         self.halted = False
-        self._fn, self._args = fn, args
 
-    def set_job(self, fn: Callable, *args) -> None:
-        self._fn, self._args = fn, args
+    @property
+    def name(self) -> str:
+        return f"{self.component.name} thread" if self.component is not None else "a thread"
 
     def run(self):
-        return self._fn(*self._args)
-
-    def wait(self, event):
-        """Suspends this thread (call it from inside) until the SimPy event fires."""
-        return self.parent.switch(event)
-
-    def block_on(self, resource, event) -> None:
-        """Waits for `event` on behalf of `resource` (a full queue, a busy guard); a thread
-        powered off meanwhile is unwound (ThreadHalted)."""
-        self.waiting_on, self.waiting_event = resource, event
+        # SimPy's run loop (Runtime._run registered the end of the run with `until`).
+        env = self.runtime.env
         try:
-            self.parent.switch(event)
-        finally:
-            self.waiting_on = self.waiting_event = None
-        if self.halted:
-            raise ThreadHalted(self.name)
+            while True:
+                env.step()
+        except StopSimulation as stop:
+            return stop.args[0]
+        except EmptySchedule:
+            raise RuntimeError(f'No scheduled events left but "until" event was not '
+                               f'triggered: {self.until}') from None
+        except HandOver as hand_over:
+            # This loop's work is done: it ends into the thread that may go on, which
+            # carries the loop on from where it waited.
+            self.parent = hand_over.target
+            return None
 
-    def halt(self) -> None:
-        """Its component was powered off: if it waits, it is unwound at once."""
-        self.halted = True
-        event = self.waiting_event
-        if event is not None and not event.triggered:
-            event.succeed()
 
-
-def current_thread() -> SimThread | None:
-    """The simulation thread running now, or None (a tick, a test's direct call, start-up)."""
+def current_loop() -> Loop | None:
     here = getcurrent()
-    return here if isinstance(here, SimThread) else None
+    return here if isinstance(here, Loop) else None
 
 
-def drive(thread: SimThread):
-    """The SimPy process of a thread: runs it until it waits, yields what it waits for,
-    switches into it again when that fires, until it ends."""
-    thread.parent = getcurrent()   # the scheduler's greenlet: where waiting switches to
-    event = thread.switch()
-    while not thread.dead:
-        yield event
-        event = thread.switch()
+def wait_here(runtime, resource, event) -> None:
+    """Suspends the thread running now (the current loop) until `event` fires; the loop is
+    carried on by a fresh one meanwhile. The caller checked that it can wait."""
+    me = getcurrent()
+    component = me.component = runtime._running
+    me.waiting_on, me.waiting_event = resource, event
+    if component is not None:
+        component._blocked_in = me
+    env = runtime.env
+    event.callbacks.append(lambda _event: env.fw_ready.append(me))
+    carry_on = Loop(runtime, runtime._until)
+    carry_on.parent = me.parent
+    try:
+        carry_on.switch()
+    finally:
+        me.waiting_on = me.waiting_event = None
+        if component is not None:
+            component._blocked_in = None
+        runtime._running = component
+    if me.halted:
+        me.halted = False
+        raise ThreadHalted(me.name)
 
 
-def would_deadlock(thread: SimThread, resource) -> bool:
-    """True if `thread` waiting for `resource` closes a cycle of threads waiting for each other
-    (F Prime would hang there for ever: here it asserts)."""
-    seen = 0
-    while resource is not None and seen < 1000:
+def who_blocks(resource):
+    """The thread a waiter for `resource` depends on, if that thread is waiting itself:
+    (the component or loop, what it waits for), else None."""
+    blocker = resource._fw_blocker
+    if blocker is None:
+        return None
+    loop = blocker if isinstance(blocker, Loop) else getattr(blocker, "_blocked_in", None)
+    if loop is None or loop.waiting_event is None or loop.waiting_event.triggered:
+        return None   # it runs, or is about to
+    return loop
+
+
+def would_deadlock(runtime, resource) -> bool:
+    """True if the running thread waiting for `resource` closes a cycle of threads waiting
+    for each other (F Prime would hang there for ever: here it asserts)."""
+    me_loop, me_component = getcurrent(), runtime._running
+    for _ in range(1000):
         blocker = resource._fw_blocker
         if blocker is None:
             return False
-        if blocker is thread:
+        if blocker is me_loop or (me_component is not None and blocker is me_component):
             return True
-        event = getattr(blocker, "waiting_event", None)   # None: a caller on no thread
-        if event is None or event.triggered:
-            return False   # it runs, or is about to: no cycle now
-        resource = blocker.waiting_on
-        seen += 1
+        loop = who_blocks(resource)
+        if loop is None:
+            return False
+        resource = loop.waiting_on
     return False
-
-
-_IDLE = object()
-
-
-class _Worker(SimThread):
-    """A reusable thread for callbacks (timers, posted input): one job after another."""
-
-    def run(self):
-        job = self.parent.switch(_IDLE)
-        while True:
-            fn, args = job
-            fn(*args)
-            job = self.parent.switch(_IDLE)
-
-
-class Workers:
-    """Runs each callback as if on a thread of its own: a worker from the pool runs it; if it
-    has to wait, a SimPy process takes the worker over until it is done, and the pool lends
-    another to the next callback. Switching into an idle worker costs far less than a new
-    greenlet."""
-
-    def __init__(self, runtime):
-        self.runtime = runtime
-        self._idle: list[_Worker] = []
-
-    def call(self, name: str, fn: Callable, *args) -> None:
-        worker = self._idle.pop() if self._idle else self._new()
-        worker.name = name
-        result = worker.switch((fn, args))
-        if result is _IDLE:
-            self._idle.append(worker)
-        else:
-            self.runtime.env.process(self._finish(worker, result))
-
-    def _new(self) -> _Worker:
-        worker = _Worker(self.runtime, "worker")
-        worker.parent = getcurrent()   # the scheduler's greenlet
-        worker.switch()
-        return worker
-
-    def _finish(self, worker: _Worker, event):
-        while True:
-            yield event
-            event = worker.switch()
-            if event is _IDLE:
-                self._idle.append(worker)
-                return

@@ -205,6 +205,14 @@ class Ticker:
             self._ticks[time_us] = event
 
     def _on_tick(self, event: simpy.Event) -> None:
+        runtime = self.runtime
+        runtime.may_wait = False   # a tick never waits (F Prime's driver runs off a timer)
+        try:
+            self._tick_slot()
+        finally:
+            runtime.may_wait = True
+
+    def _tick_slot(self) -> None:
         now = self.runtime.now_us
         del self._ticks[now]
         if not any(clock.next_real == now for clock in self.clocks):

@@ -18,6 +18,17 @@ from Svc.CmdDispatcher.CmdDispatcher import CmdDispatcher
 from Svc.EventManager.EventManager import EventManager
 
 
+def full_queue():
+    """A runtime and a queued receiver of depth 1 holding one message (0): nothing takes it
+    out until the test calls `dispatch_one`. Returns (runtime, receiver, its dataIn)."""
+    runtime = Runtime()
+    receiver = QueuedRelay("receiver", 1)
+    receiver.start(runtime)
+    entry = receiver.input_entry("dataIn", 0)
+    entry(0)
+    return runtime, receiver, entry
+
+
 def test_a_depth_4_queue_never_holds_more_than_4():
     """1,000 messages from one sender into a queue of 4: the sender is held back at every put
     until the receiver's thread has taken one, and nothing is lost or reordered."""
@@ -82,11 +93,7 @@ def test_a_sender_on_no_thread_gets_the_assertion():
 
 
 def test_a_timer_callback_waits_for_room():
-    runtime = Runtime()
-    receiver = QueuedRelay("receiver", 1)
-    receiver.start(runtime)
-    entry = receiver.input_entry("dataIn", 0)
-    entry(0)
+    runtime, receiver, entry = full_queue()
     returned = []
     runtime.after(10, lambda: (entry(5), returned.append(runtime.now_us)))
     runtime.after(100, receiver.dispatch_one)
@@ -147,12 +154,9 @@ def test_two_threads_waiting_for_each_other_assert_instead_of_hanging():
 
 
 def test_a_receiver_powered_off_releases_its_waiting_senders():
-    runtime = Runtime()
-    receiver = QueuedRelay("receiver", 1)
-    receiver.start(runtime)
-    entry = receiver.input_entry("dataIn", 0)
+    runtime, receiver, entry = full_queue()
     done = []
-    runtime.thread(lambda: (entry(0), entry(1), done.append(runtime.now_us)))
+    runtime.thread(lambda: (entry(1), done.append(runtime.now_us)))
     runtime.run_for(10)
     assert done == [] and receiver.queue.waiting == 1
     receiver.halt()
@@ -161,17 +165,14 @@ def test_a_receiver_powered_off_releases_its_waiting_senders():
 
 
 def test_a_sender_powered_off_while_waiting_never_goes_on():
-    runtime = Runtime()
-    receiver = QueuedRelay("receiver", 1)
-    receiver.start(runtime)
+    runtime, receiver, entry = full_queue()
     after = []
 
     def burst(sender, value):
-        sender.dataOut_out(0, 1)
-        sender.dataOut_out(0, 2)          # waits
+        sender.dataOut_out(0, 1)          # waits
         after.append(value)
     sender = Relay("sender", on_data=burst)
-    sender.set_output("dataOut", 0, receiver.input_entry("dataIn", 0))
+    sender.set_output("dataOut", 0, entry)
     sender.start(runtime)
     sender.input_entry("dataIn", 0)(7)
     runtime.run_for(10)
@@ -180,23 +181,20 @@ def test_a_sender_powered_off_while_waiting_never_goes_on():
     runtime.run_for(10)
     receiver.dispatch_all()
     runtime.run_for(10)
-    assert after == [] and receiver.taken == [1] and sender._sim_thread.dead
+    assert after == [] and receiver.taken == [0] and sender._blocked_in is None
     assert receiver.queue.waiting == 0
 
 
 def test_a_guarded_port_excludes_a_second_thread_while_the_first_waits_inside():
-    runtime = Runtime()
+    runtime, receiver, entry = full_queue()
     trace = []
-    receiver = QueuedRelay("receiver", 1)
-    receiver.start(runtime)
-    receiver.input_entry("dataIn", 0)(0)          # full
 
     def inside(relay, value):
         trace.append(("in", value))
         relay.dataOut_out(1, value)               # waits for room, holding the mutex
         trace.append(("out", value))
     guard = Relay("guard", on_guarded=inside)
-    guard.set_output("dataOut", 1, receiver.input_entry("dataIn", 0))
+    guard.set_output("dataOut", 1, entry)
     guard.start(runtime)
     port = guard.input_entry("guardedIn", 0)
     runtime.thread(port, 1)
@@ -217,7 +215,7 @@ def test_a_thread_waiting_inside_a_call_is_busy_and_wakes_the_rate_groups_when_i
     """Skipping idle cycles stays exact: a component whose thread waits is BUSY to its rate
     group, and a thread that goes on (changing whatever it is in the middle of) makes every
     skipping clock look again at its next tick."""
-    runtime = Runtime()
+    runtime, receiver, entry = full_queue()
     client = Client(runtime)
     client.idle_until = float("inf")          # idle until an input
     asked = []
@@ -225,10 +223,6 @@ def test_a_thread_waiting_inside_a_call_is_busy_and_wakes_the_rate_groups_when_i
     client.clock_horizon = lambda tick_us, period_us: (asked.append(tick_us),
                                                        horizon(tick_us, period_us))[1]
     runtime.ticker.add(client, 100_000, skip=True)
-    receiver = QueuedRelay("receiver", 1)
-    receiver.start(runtime)
-    entry = receiver.input_entry("dataIn", 0)
-    entry(0)
     sender = Relay("sender")
     sender.idle_until = lambda port: UNTIL_INPUT
     sender.set_output("dataOut", 0, entry)
@@ -271,11 +265,7 @@ def test_a_burst_into_the_dispatcher_is_not_lost_and_events_keep_up():
 
 
 def test_deliver_holds_the_calling_thread_while_its_callback_waits_for_room():
-    runtime = Runtime()
-    receiver = QueuedRelay("receiver", 1)
-    receiver.start(runtime)
-    entry = receiver.input_entry("dataIn", 0)
-    entry(0)
+    runtime, receiver, entry = full_queue()
     ran, returned = threading.Event(), threading.Event()
     thread = threading.Thread(target=lambda: (runtime.deliver(lambda: (entry(1), ran.set())),
                                               returned.set()))
