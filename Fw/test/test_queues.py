@@ -103,6 +103,31 @@ def test_a_timer_callback_waits_for_room():
     assert returned == [100] and receiver.taken == [0] and len(receiver.queue) == 1
 
 
+def test_a_posted_callback_that_waits_holds_back_no_other():
+    """Each callback handed over by another OS thread runs as if on a thread of its own."""
+    runtime, receiver, entry = full_queue()
+    ran = []
+    runtime.post(lambda: (entry(1), ran.append("first")))
+    runtime.post(lambda: ran.append("second"))
+    runtime.enable_external_input()
+    runtime.run_for(5_000)
+    assert ran == ["second"] and receiver.queue.waiting == 1
+    receiver.dispatch_one()
+    runtime.run_for(5_000)
+    assert ran == ["second", "first"]
+
+
+def test_a_rate_group_tick_cannot_wait():
+    """A tick runs the drivers in one slot of its instant (F Prime's driver runs off a timer):
+    it never waits, so a full `block` queue asserts there."""
+    runtime, receiver, entry = full_queue()
+    client = Client(runtime)
+    client.on_tick = lambda: entry(1)
+    runtime.ticker.add(client, 100, skip=False)
+    with pytest.raises(QueueFullAssert, match="receiver: queue full .* cannot wait"):
+        runtime.run_for(150)
+
+
 def test_the_receivers_own_follow_on_message_takes_the_room_its_handler_made():
     """Its thread could never wait for itself: its message goes in ahead of a waiting sender."""
     runtime = Runtime()
