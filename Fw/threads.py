@@ -19,12 +19,13 @@ asserts there.
 """
 from __future__ import annotations
 
-from greenlet import GreenletExit, getcurrent, greenlet
+from greenlet import getcurrent, greenlet
 from simpy.core import EmptySchedule, StopSimulation
 
 
-class ThreadHalted(GreenletExit):
-    """Unwinds a waiting thread whose component was powered off (it never runs again)."""
+class ThreadHalted(BaseException):
+    """Unwinds a waiting thread whose component was powered off (it never runs again); no
+    handler's `except Exception` stops it, the component's thread loop ends on it."""
 
 
 class CannotWait(RuntimeError):
