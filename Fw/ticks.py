@@ -187,6 +187,13 @@ class Ticker:
         clock.request(clock.first_us)
         return clock
 
+    def wake_all(self) -> None:
+        """Anything may have changed (a thread went on after waiting inside a call, in the
+        middle of whichever components it was in): every clock looks again at its first
+        tick not yet past."""
+        for clock in list(self.clocks):
+            clock.wake()
+
     def _ensure_tick(self, time_us: int) -> None:
         if time_us not in self._ticks:
             env = self.runtime.env
@@ -198,6 +205,14 @@ class Ticker:
             self._ticks[time_us] = event
 
     def _on_tick(self, event: simpy.Event) -> None:
+        runtime = self.runtime
+        runtime.may_wait = False   # a tick never waits (F Prime's driver runs off a timer)
+        try:
+            self._tick_slot()
+        finally:
+            runtime.may_wait = True
+
+    def _tick_slot(self) -> None:
         now = self.runtime.now_us
         del self._ticks[now]
         if not any(clock.next_real == now for clock in self.clocks):
