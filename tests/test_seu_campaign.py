@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
 
 import pytest
@@ -70,6 +71,38 @@ def test_forked_and_deferred_trials_equal_trials_run_from_the_start(workspace, p
     assert (x["outcome"], x["reason"]) == (y["outcome"], y["reason"])
     for key in ("applied", "applied_md5", "error_m", "warning_counts", "next_use", "missed", "landed"):
         assert x["evidence"].get(key) == y["evidence"].get(key), key
+
+
+def test_a_batch_judges_its_trials_as_with_durable_storage_and_a_plain_copy(workspace, profile,
+                                                                            tmp_path, monkeypatch):
+    """What makes a batch cheaper (its scratch storage not synced to the disk, each forked
+    trial's storage copied by cp) changes no trial: the same trials judged the same way with
+    every sync made and the storage copied by shutil.copytree."""
+    import contextlib
+
+    from Fw import storage
+    from Ground.campaign import checkpoint
+    trials = seu.make_trials(profile[0], workspace.scene(), 3, 1000, 5,
+                             ["hbs.program", "boot.slow", "rce.results"])
+    params = {"work": str(workspace.folder), "scratch": str(tmp_path), "mode": "fork",
+              "trials": trials}
+    fast = seu.run_batch({**params, "key": "fast"})
+    syncs = []
+    real_fsync = os.fsync
+    with monkeypatch.context() as patch:
+        patch.setattr(storage, "durability", lambda on: contextlib.nullcontext())
+        patch.setattr(storage.os, "fsync", lambda fd: (syncs.append(fd), real_fsync(fd)))
+        patch.setattr(checkpoint, "copy_storage",
+                      lambda source, target: shutil.copytree(source, target, symlinks=True))
+        plain = seu.run_batch({**params, "key": "plain"})
+    assert syncs, "the plain batch synced nothing: durability was not on"
+    assert [t["start_step"] for t in fast["trials"]] == [t["start_step"] for t in plain["trials"]]
+    for x, y in zip(fast["trials"], plain["trials"]):
+        assert (x["index"], x["outcome"], x["reason"]) == (y["index"], y["outcome"], y["reason"])
+        for key in ("applied", "applied_md5", "error_m", "warnings", "warning_counts",
+                    "next_use", "missed", "landed", "landings"):
+            assert x["evidence"].get(key) == y["evidence"].get(key), (x["site"], key)
+    assert fast["baseline"]["applied_md5"] == plain["baseline"]["applied_md5"]
 
 
 def evidence(**changes) -> dict:

@@ -22,6 +22,7 @@ import os
 import select
 import shutil
 import signal
+import subprocess
 import time
 import traceback
 from pathlib import Path
@@ -105,6 +106,20 @@ def repoint(files: dict[int, str]) -> None:
         os.close(new)
 
 
+def copy_storage(source: Path, target: Path) -> None:
+    """A copy of a storage tree with its files' modes and times (the HBS's sender identifies a
+    file by its size and mtime): `cp -a` when there is one (12 ms of CPU for the ~165 small
+    files of a trial's storage, against 22 ms for shutil.copytree); copytree otherwise."""
+    cp = shutil.which("cp")
+    if cp is not None:
+        done = subprocess.run([cp, "-a", "--", str(source), str(target)],
+                              stdin=subprocess.DEVNULL, capture_output=True)
+        if done.returncode == 0:
+            return
+        shutil.rmtree(target, ignore_errors=True)
+    shutil.copytree(source, target, symlinks=True)
+
+
 def run_forked(storage_root: Path, scratch: Path, work: Callable[[], dict],
                timeout_s: float = 900.0) -> dict:
     """Runs `work()` in a child with its own copy of `storage_root`; its JSON-able result, or
@@ -113,7 +128,7 @@ def run_forked(storage_root: Path, scratch: Path, work: Callable[[], dict],
     shutil.rmtree(scratch, ignore_errors=True)
     scratch.mkdir(parents=True)
     copy = scratch / "storage"
-    shutil.copytree(storage_root, copy, symlinks=True)
+    copy_storage(storage_root, copy)
     read_end, write_end = os.pipe()
     parent = os.getpid()
     pid = os.fork()

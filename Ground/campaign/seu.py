@@ -277,6 +277,7 @@ def make_trials(profile, scene, n: int, rate_scale: float, seed: int, sites=None
 def run_batch(params: dict) -> dict:
     """A Dask task: the trials of one batch, forked from a fault-free run of the activity (or each
     run from the start without the means to fork). Returns their evidence and the baseline's."""
+    from Fw import storage
     from Ground.campaign import checkpoint
     ws = Workspace(Path(params["work"]))
     scratch = Path(params["scratch"]) / f"seu-{os.getpid()}-{params['key']}"
@@ -286,9 +287,13 @@ def run_batch(params: dict) -> dict:
     previous = logging.root.manager.disable
     logging.disable(logging.WARNING)
     try:
-        if fork:
-            return _batch_forked(ws, params["trials"], scratch)
-        return _batch_from_start(ws, params["trials"], scratch)
+        # The trials' storage is scratch, deleted with the batch: a sync to the disk protects
+        # nothing there (the SEU campaign models no power loss; the power-cut campaign does,
+        # with durability on). Outcomes do not depend on it: sync only reaches the disk.
+        with storage.durability(False):
+            if fork:
+                return _batch_forked(ws, params["trials"], scratch)
+            return _batch_from_start(ws, params["trials"], scratch)
     finally:
         logging.disable(previous)
         shutil.rmtree(scratch, ignore_errors=True)
@@ -522,16 +527,18 @@ def markdown_table(summary: dict) -> str:
 def profile_activity(ws: Workspace, scratch: Path):
     """One fault-free activity with its storage and line sampled: the exposure profile."""
     from Deployment.Sim.faults.profile import ProfileRecorder
+    from Fw import storage
     folder = scratch / f"seu-profile-{os.getpid()}"
     shutil.rmtree(folder, ignore_errors=True)
     try:
-        trial = _Trial(ws, folder)
-        recorder = ProfileRecorder(trial.sim.system)
-        record = trial.activity.run(on_step=recorder.step)
-        if not record.completed:
-            raise RuntimeError(f"the fault-free activity failed at {record.failed_step}")
-        profile = recorder.finish(record)
-        trial.sim.system.stop()
+        with storage.durability(False):   # scratch storage, as in run_batch
+            trial = _Trial(ws, folder)
+            recorder = ProfileRecorder(trial.sim.system)
+            record = trial.activity.run(on_step=recorder.step)
+            if not record.completed:
+                raise RuntimeError(f"the fault-free activity failed at {record.failed_step}")
+            profile = recorder.finish(record)
+            trial.sim.system.stop()
         return profile
     finally:
         shutil.rmtree(folder, ignore_errors=True)
