@@ -145,11 +145,26 @@ class LivePlan:
         print(f"  {response:<6} {mnemonic} {' '.join(map(str, args))}", flush=True)
         return response
 
+    def at(self, sol: int, lmst_h: float) -> None:
+        """Re-anchors the flight clock (mobility's and the world's) at sol `sol` (1-based),
+        `lmst_h`, now: a paced runtime tags with the wall clock, so without this the time of
+        sol, and whether the sun is up for the panorama, would follow the host's time of day."""
+        from Components.Mobility.solar import MarsClock
+        mobility, world = self.system.rce["mobility"], self.system.world
+
+        def anchor():
+            now = mobility.getTime()
+            clock = MarsClock(epoch_s=now.seconds + now.useconds / 1e6, sol_at_epoch=sol - 1,
+                              lmst_at_epoch_h=lmst_h)
+            mobility.clock = world.clock = clock
+        self.runtime.deliver(anchor)
+
     def sequence(self, name: str, virtual_s: float) -> str:
         binary, _ = self.compiled[name]
         return self.command("Rce.cmdSeq.CS_RUN", f"/seq/{binary.name}", "BLOCK", virtual_s=virtual_s)
 
     def run(self) -> dict:
+        from Ground.checkout import plan
         wall = time.perf_counter()
         for mnemonic, value in (("Rce.mobility.DRIVE_SPEED_M_S_PRM_SET", self.drive_speed),
                                 ("Rce.navCam.WIDTH_PRM_SET", 320), ("Rce.navCam.HEIGHT_PRM_SET", 240),
@@ -158,10 +173,12 @@ class LivePlan:
         outcome = {"start": self.sequence("multisol_start", 60)}
         for sol in range(1, self.spec.sols + 1):
             drive_s = 700.0 / self.drive_speed + 600.0
+            self.at(sol, plan.DRIVE_START_LMST_H)
             outcome[f"sol{sol}_drive"] = self.sequence(f"multisol_sol{sol}", drive_s)
             if outcome[f"sol{sol}_drive"] != "OK":
                 break
             if self.with_localization:
+                self.at(sol, plan.GL_LMST_H)
                 outcome[f"sol{sol}_localization"] = self.sequence("onboard_gl", 3600)
         events = self.api.get_event_test_history().retrieve()
         channels = self.api.get_telemetry_test_history().retrieve()
