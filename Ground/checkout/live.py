@@ -149,15 +149,9 @@ class LivePlan:
         """Re-anchors the flight clock (mobility's and the world's) at sol `sol` (1-based),
         `lmst_h`, now: a paced runtime tags with the wall clock, so without this the time of
         sol, and whether the sun is up for the panorama, would follow the host's time of day."""
-        from Components.Mobility.solar import MarsClock
-        mobility, world = self.system.rce["mobility"], self.system.world
-
-        def anchor():
-            now = mobility.getTime()
-            clock = MarsClock(epoch_s=now.seconds + now.useconds / 1e6, sol_at_epoch=sol - 1,
-                              lmst_at_epoch_h=lmst_h)
-            mobility.clock = world.clock = clock
-        self.runtime.deliver(anchor)
+        from Ground.checkout.runner import anchor_clock
+        self.runtime.deliver(anchor_clock, self.system.rce["mobility"], self.system.world, sol,
+                             lmst_h)
 
     def sequence(self, name: str, virtual_s: float) -> str:
         binary, _ = self.compiled[name]

@@ -64,6 +64,17 @@ class PlanRun:
         return doc
 
 
+def anchor_clock(mobility, world, sol: int, lmst_h: float):
+    """Re-anchors the flight clock of mobility and the world at sol `sol` (1-based), `lmst_h`,
+    now (the plan skips the hours between activities); returns the new clock."""
+    from Components.Mobility.solar import MarsClock
+    now = mobility.getTime()
+    clock = MarsClock(epoch_s=now.seconds + now.useconds / 1e6, sol_at_epoch=sol - 1,
+                      lmst_at_epoch_h=lmst_h)
+    mobility.clock = world.clock = clock
+    return clock
+
+
 def compile_plan_sequences(out: Path, names: list[str]) -> dict[str, tuple[Path, list]]:
     """fprime-seqgen of each plan sequence (checked against the dictionary first)."""
     from Ground.build import build, dictionary_path
@@ -133,7 +144,6 @@ class PlanRunner:
     def _at(self, sol: int, lmst_h: float) -> None:
         """Brings the plan to sol `sol` (1-based) at `lmst_h`: waits (realistic), or re-anchors
         the flight clock there now."""
-        from Components.Mobility.solar import MarsClock
         now = self.scenario.mobility.getTime()
         now_s = now.seconds + now.useconds / 1e6
         if self.realistic:
@@ -141,9 +151,7 @@ class PlanRunner:
             if wait > 0:
                 self.sim.run(wait)
             return
-        self.clock = MarsClock(epoch_s=now_s, sol_at_epoch=sol - 1, lmst_at_epoch_h=lmst_h)
-        self.scenario.mobility.clock = self.clock
-        self.system.world.clock = self.clock
+        self.clock = anchor_clock(self.scenario.mobility, self.system.world, sol, lmst_h)
 
     def run_sequence(self, name: str, limit_s: float) -> str:
         binary, lines = self.compiled[name]
