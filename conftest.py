@@ -6,6 +6,13 @@ import pytest
 # (a full benchmark is a command of its own, never a test).
 BENCH_FILES = ("test_bench",)
 
+# Tests that wait on a live GDS in wall-clock time (its start, the paced deployments, the web UI):
+# collected first, so that the parallel workers (pytest-xdist, pyproject's addopts) start them early
+# and their waits overlap the CPU-bound tests instead of ending the run.
+LIVE_GDS = ("tests/integration/", "tests/test_gds_", "tests/test_readme_operator.py")
+# The integration tests share one GDS session (a session fixture): one worker runs them all.
+ONE_GDS_SESSION = "tests/integration/"
+
 
 def pytest_addoption(parser):
     parser.addoption("--fsw-framing", default="space-packet-space-data-link",
@@ -23,3 +30,19 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.path.name.startswith(BENCH_FILES):
             item.add_marker(pytest.mark.bench)
+    items.sort(key=lambda item: not item.nodeid.startswith(LIVE_GDS))   # stable: order kept within
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_make_scheduler(config, log):
+    """pytest-xdist's per-file distribution (a file's module fixtures are made once), with the
+    integration folder as one unit (its GDS session is started once)."""
+    from xdist.scheduler import LoadFileScheduling
+
+    class ByFileOneGdsSession(LoadFileScheduling):
+        def _split_scope(self, nodeid: str) -> str:
+            if nodeid.startswith(ONE_GDS_SESSION):
+                return ONE_GDS_SESSION
+            return super()._split_scope(nodeid)
+
+    return ByFileOneGdsSession(config, log)

@@ -12,6 +12,7 @@ model file changed.
 from __future__ import annotations
 
 import argparse
+import fcntl
 import hashlib
 import os
 import shutil
@@ -144,7 +145,15 @@ def _merge_dictionaries(name: str, parts: tuple[str, ...]) -> None:
 
 def build(deployments: list[str] | None = None, force: bool = False, quiet: bool = False) -> list[str]:
     """Builds the given deployments and compositions (default: settings.ini's); returns those
-    rebuilt."""
+    rebuilt. Concurrent builds (parallel test workers, two sessions) wait for one another, so
+    the one that comes second finds the artifacts current instead of generating them again."""
+    ARTIFACTS.mkdir(exist_ok=True)
+    with open(ARTIFACTS / ".build.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        return _build(deployments, force, quiet)
+
+
+def _build(deployments: list[str] | None, force: bool, quiet: bool) -> list[str]:
     if deployments is None:
         from Fw.settings import load_settings
         settings = load_settings()
@@ -153,7 +162,7 @@ def build(deployments: list[str] | None = None, force: bool = False, quiet: bool
     systems = [d for d in deployments if composes(d)]
     for system in systems:
         parts = composes(system)
-        rebuilt += build([p for p in parts if p not in deployments], force, quiet)
+        rebuilt += _build([p for p in parts if p not in deployments], force, quiet)
     deployments = [d for d in deployments if d not in systems] + systems
     files = _inputs()
     units = [p for p in files if p.suffix == ".fpp"]

@@ -85,8 +85,8 @@ def test_live_plan_completes_under_the_gds_and_the_web_ui_shows_it(tmp_path):
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     proc = subprocess.Popen(
         [sys.executable, "-m", "Ground.checkout", "--gds", "--sols", "1", "--gui", "html",
-         "--gui-port", str(gui_port), "--acceleration", "10", "--hold", "20",
-         "--start-after", "60", "--out", str(out)],
+         "--gui-port", str(gui_port), "--acceleration", "30", "--hold", "5",
+         "--start-after", "20", "--out", str(out)],
         cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     lines: queue.Queue = queue.Queue()
     transcript: list[str] = []
