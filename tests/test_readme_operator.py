@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -39,7 +41,11 @@ def test_readme_operator_walkthrough_works_as_written(tmp_path):
     work.mkdir()
     for name in ("build-artifacts", "Sequences"):
         (work / name).symlink_to(ROOT / name)
-    launcher, lines = launch(tmp_path / "logs", "Sim", "--duration", "300")
+    # The session's ZeroMQ sockets live under its logs folder, whose path must stay short
+    # (107 bytes): a parallel worker's tmp_path (.../popen-gw2/test_readme_operator_walkthrou0/)
+    # is too deep for it.
+    logs = Path(tempfile.mkdtemp(prefix="readme-gds-"))
+    launcher, lines = launch(logs, "Sim", "--duration", "300")
     followers = []
     try:
         report = "".join(lines)
@@ -86,3 +92,4 @@ def test_readme_operator_walkthrough_works_as_written(tmp_path):
             os.killpg(follower.pid, signal.SIGINT)
             follower.wait(120)
         stop(launcher)
+        shutil.rmtree(logs, ignore_errors=True)
