@@ -27,22 +27,47 @@ class TopologyError(Exception):
 
 def implementation_class(model: fpp.Model, component_symbol) -> type:
     """The Python class implementing a component, found by the folder convention."""
-    comp = model.analysis.component_map[component_symbol]
-    path = source_file(comp.node)
-    try:
-        rel = path.with_suffix("").relative_to(PROJECT_ROOT)
-    except ValueError:
-        raise TopologyError(f"{path}: component {component_symbol.qualified_name} is outside the project")
-    module_name = ".".join(rel.parts)
+    module_name, class_name = _implementation_name(model, component_symbol)
     try:
         module = importlib.import_module(module_name)
     except ModuleNotFoundError as error:
         raise TopologyError(f"component {component_symbol.qualified_name}: no implementation "
                             f"module {module_name} ({error})") from None
-    cls = getattr(module, comp.node.name, None)
+    cls = getattr(module, class_name, None)
     if cls is None:
-        raise TopologyError(f"module {module_name} has no class {comp.node.name}")
+        raise TopologyError(f"module {module_name} has no class {class_name}")
     return cls
+
+
+# Per analysed model (kept alive by its entry, so its id is not reused): what the model says
+# about each component and topology, read once. The analysis's maps are rebuilt on every
+# access (milliseconds each), and a simulated system builds its deployments from them every
+# time it starts. The classes themselves are looked up again on every call, so a module
+# reloaded or patched in a test is seen.
+_model_facts: dict[int, tuple[fpp.Model, dict]] = {}
+
+
+def _facts(model: fpp.Model) -> dict:
+    entry = _model_facts.get(id(model))
+    if entry is None or entry[0] is not model:
+        entry = _model_facts[id(model)] = (model, {})
+    return entry[1]
+
+
+def _implementation_name(model: fpp.Model, component_symbol) -> tuple[str, str]:
+    """(module, class) of a component's implementation: its .fpp file's path, its name."""
+    facts = _facts(model)
+    key = ("component", component_symbol.qualified_name)
+    if key not in facts:
+        comp = model.analysis.component_map[component_symbol]
+        path = source_file(comp.node)
+        try:
+            rel = path.with_suffix("").relative_to(PROJECT_ROOT)
+        except ValueError:
+            raise TopologyError(f"{path}: component {component_symbol.qualified_name} is "
+                                f"outside the project") from None
+        facts[key] = (".".join(rel.parts), comp.node.name)
+    return facts[key]
 
 
 def optional_module(module_name: str):
@@ -93,28 +118,40 @@ class Deployment:
 
     def _build(self) -> None:
         model = project_model()
-        analysis = model.analysis
-        topology = analysis.topology_map[topology_symbol(model, self.name)]
-        for inst in topology.instance_map:
-            if not isinstance(inst, fpp.InterfaceInstance.Component):
-                continue
-            cls = implementation_class(model, inst.component_symbol)
-            self.instances[inst.unqualified_name] = cls(
-                inst.unqualified_name, inst.base_id, inst.queue_size)
-        for conns in topology.connection_map.values():
-            for c in conns:
-                src = c.from_.port
-                dst = c.to.port
-                record = ConnectionRecord(
-                    src.interface_instance.unqualified_name, src.port_instance.unqualified_name,
-                    self._port_number(topology, src, c),
-                    dst.interface_instance.unqualified_name, dst.port_instance.unqualified_name,
-                    self._port_number(topology, dst, c))
-                source = self.instances[record.source]
-                target = self.instances[record.target]
-                source.set_output(record.source_port, record.source_num,
-                                  target.input_entry(record.target_port, record.target_num))
-                self.connections.append(record)
+        instances, connections = self._plan(model)
+        for name, symbol, base_id, queue_size in instances:
+            cls = implementation_class(model, symbol)
+            self.instances[name] = cls(name, base_id, queue_size)
+        for fields in connections:
+            record = ConnectionRecord(*fields)
+            source = self.instances[record.source]
+            target = self.instances[record.target]
+            source.set_output(record.source_port, record.source_num,
+                              target.input_entry(record.target_port, record.target_num))
+            self.connections.append(record)
+
+    def _plan(self, model: fpp.Model) -> tuple[list, list]:
+        """The topology's component instances (name, symbol, base id, queue size) and its
+        connections (ConnectionRecord fields), read from the model once per model."""
+        facts = _facts(model)
+        key = ("topology", self.name)
+        if key not in facts:
+            topology = model.analysis.topology_map[topology_symbol(model, self.name)]
+            instances = [(inst.unqualified_name, inst.component_symbol, inst.base_id,
+                          inst.queue_size) for inst in topology.instance_map
+                         if isinstance(inst, fpp.InterfaceInstance.Component)]
+            connections = []
+            for conns in topology.connection_map.values():
+                for c in conns:
+                    src = c.from_.port
+                    dst = c.to.port
+                    connections.append((
+                        src.interface_instance.unqualified_name, src.port_instance.unqualified_name,
+                        self._port_number(topology, src, c),
+                        dst.interface_instance.unqualified_name, dst.port_instance.unqualified_name,
+                        self._port_number(topology, dst, c)))
+            facts[key] = (instances, connections)
+        return facts[key]
 
     def _port_number(self, topology, end, connection) -> int:
         number = topology.get_port_number(end.port_instance, connection)

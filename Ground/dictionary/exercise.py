@@ -30,6 +30,7 @@ from Ground.dictionary.cases import (ACCEPTED, ACCEPTED_FRESH, CONTRADICTION, FI
                                      REFUSED, REFUSED_UNJUDGED, CaseResult,
                                      build_cases, judge, probe_cases, reason)
 from Ground.dictionary.load import CommandDef, Dictionary
+from Ground.dictionary.seqgen import compile_all
 from Ground.dictionary.session import GROUND_PORT, NOOP_LIMIT_S, Session, first_boot, quiet_logs
 from Ground.dictionary.setup_table import Before, NotExercised, SetUp, Staged, entry_for
 
@@ -65,7 +66,7 @@ class CommandRun:
         self.setup = setup
         self.root = root
         self.noops = noops
-        self.compiled = compiled          # sequence text -> compiled bytes, shared by the run
+        self.compiled = compiled          # (language, text) -> bytes or SetUpFailed, per run
         self.template = template          # the storage every fresh system starts from
         self.limit_s = setup.limit_s if setup else SetUp("").limit_s
         self.simulated_s = 0.0
@@ -109,8 +110,11 @@ class CommandRun:
         language = ".seq" if staged.sequence is not None else ".fpy"
         text = (staged.sequence or staged.fpy).replace("{deployment}", self.command.deployment)
         if (language, text) not in self.compiled:
-            self.compiled[language, text] = compile_text(text, self.dictionary.path, language)
-        return self.compiled[language, text]
+            self.compiled.update(compile_texts([(language, text)], self.dictionary.path))
+        compiled = self.compiled[language, text]
+        if isinstance(compiled, SetUpFailed):
+            raise compiled
+        return compiled
 
     def _before(self, session: Session, before: Before) -> None:
         name = before.command if "." in before.command \
@@ -237,28 +241,63 @@ class CommandRun:
 def compile_text(text: str, dictionary: Path, language: str = ".seq") -> bytes:
     """A set-up sequence compiled against the dictionary with the dry run's compilers:
     fprime-seqgen for .seq text, fprime-fpyc for Fpy."""
-    from Ground.dryrun import SequenceInvalid, compile_sequence
+    compiled = compile_texts([(language, text)], dictionary)[language, text]
+    if isinstance(compiled, SetUpFailed):
+        raise compiled
+    return compiled
+
+
+def compile_texts(texts: list[tuple[str, str]],
+                  dictionary: Path) -> dict[tuple[str, str], bytes | SetUpFailed]:
+    """compile_text of each (language, text), the .seq ones by one fprime-seqgen run for
+    them all (Ground.dictionary.seqgen); what does not compile maps to its SetUpFailed."""
     from Ground.seqcheck import compile_fpy
+    texts = list(dict.fromkeys(texts))
+    out: dict[tuple[str, str], bytes | SetUpFailed] = {}
     with tempfile.TemporaryDirectory() as tmp:
-        source, binary = Path(tmp) / f"setup{language}", Path(tmp) / "setup.bin"
-        source.write_text(text)
-        if language == ".fpy":
-            problems = compile_fpy(source, dictionary, binary)
-        else:
-            try:
-                compile_sequence(source, dictionary, binary)
-                problems = []
-            except SequenceInvalid as error:
-                problems = [str(error)]
-        if problems:
-            raise SetUpFailed(f"set-up sequence does not compile: {problems[0]}")
-        return binary.read_bytes()
+        folder = Path(tmp)
+        jobs = []
+        for n, (language, text) in enumerate(texts):
+            source, binary = folder / f"setup-{n}{language}", folder / f"setup-{n}.bin"
+            source.write_text(text)
+            if language == ".fpy":
+                problems = compile_fpy(source, dictionary, binary)
+                out[language, text] = SetUpFailed(
+                    f"set-up sequence does not compile: {problems[0]}") if problems \
+                    else binary.read_bytes()
+            else:
+                jobs.append(((language, text), source, binary))
+        problems = compile_all([(source, binary) for _, source, binary in jobs], dictionary)
+        for (key, _, binary), problem in zip(jobs, problems):
+            out[key] = SetUpFailed(f"set-up sequence does not compile: {problem}") \
+                if problem is not None else binary.read_bytes()
+    return out
+
+
+def staged_texts(entries) -> list[tuple[str, str]]:
+    """The (language, text) of every sequence the set-up entries stage, as CommandRun writes
+    them (entries: (command, entry) pairs)."""
+    texts = []
+    for command, entry in entries:
+        if not isinstance(entry, SetUp):
+            continue
+        for staged in entry.files:
+            if staged.sequence is not None or staged.fpy is not None:
+                language = ".seq" if staged.sequence is not None else ".fpy"
+                text = (staged.sequence or staged.fpy).replace("{deployment}",
+                                                               command.deployment)
+                texts.append((language, text))
+    return texts
 
 
 # ----------------------------------------------------------------------- run
 def exercise(dictionary: Dictionary, *, system: str = "Sim", only: str | None = None,
-             progress: Callable[[int, int, str], None] | None = None) -> dict:
-    """Runs every command of the dictionary (or those matching the glob `only`)."""
+             progress: Callable[[int, int, str], None] | None = None,
+             template: Path | None = None) -> dict:
+    """Runs every command of the dictionary (or those matching the glob `only`).
+
+    template: the storage a first boot left (session.first_boot), which every fresh system
+    starts from and which is only read; None boots once for this run to make it."""
     from Deployment.Sim.system import COMPOSES
     wall = time.perf_counter()
     components = component_types(COMPOSES)
@@ -266,15 +305,18 @@ def exercise(dictionary: Dictionary, *, system: str = "Sim", only: str | None = 
                    key=lambda c: c.opcode)
     chosen = sorted((c for c in dictionary.commands.values()
                      if only is None or fnmatch.fnmatchcase(c.name, only)), key=lambda c: c.opcode)
-    rows, compiled, simulated = [], {}, 0.0
+    entries = [(c, entry_for(c.name, components.get(c.instance))) for c in chosen]
+    rows, simulated = [], 0.0
     with quiet_logs(), tempfile.TemporaryDirectory(prefix="dictionary-test-") as tmp:
         root = Path(tmp)
-        template = first_boot(root)
-        for index, command in enumerate(chosen):
+        if template is None:
+            template = first_boot(root)
+        # Every set-up sequence of the run compiled at once (one fprime-seqgen run).
+        compiled = compile_texts(staged_texts(entries), dictionary.path)
+        for index, (command, entry) in enumerate(entries):
             if progress:
                 progress(index, len(chosen), command.name)
             component = components.get(command.instance)
-            entry = entry_for(command.name, component)
             if isinstance(entry, NotExercised):
                 rows.append({"name": command.name, "opcode": command.opcode, "setup": None,
                              "exercised": False, "reason": entry.why, "listed": True,

@@ -1,7 +1,8 @@
 """`check-sequences DICT PATH...`: every sequence under the paths checked against a dictionary
-with the dry run's rules (Ground.seqcheck, Ground.dryrun's parser and fprime-seqgen; Fpy with
-fprime-fpyc), each problem naming the file and line; with a baseline (the dictionary on
-board), which sequences the change breaks and which dictionary changes break them.
+with the dry run's rules (Ground.seqcheck, Ground.dryrun's parser and fprime-seqgen, one run of
+it for all the files; Fpy with fprime-fpyc), each problem naming the file and line; with a
+baseline (the dictionary on board), which sequences the change breaks and which dictionary
+changes break them.
 """
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ from pathlib import Path
 
 from Ground.dictionary.diff import Change, diff
 from Ground.dictionary.load import Dictionary
+from Ground.dictionary.seqgen import compile_all
 from Ground.seqcheck import check_lines, compile_fpy
 
 # .seq (fprime-seqgen's language) and Fpy.
@@ -47,14 +49,36 @@ def find_sequences(paths: list[Path]) -> list[Path]:
 def check_file(path: Path, dictionary: Dictionary) -> tuple[list[str], list[str]]:
     """(problems, commands used): the dry run's checks, compilation with fprime-seqgen last;
     an Fpy sequence is checked by compiling it with fprime-fpyc."""
+    return check_files([path], dictionary)[0]
+
+
+def check_files(paths: list[Path], dictionary: Dictionary) -> list[tuple[list[str], list[str]]]:
+    """check_file of each path, the .seq files the rules accept compiled by one fprime-seqgen
+    run for them all (Ground.dictionary.seqgen) rather than one process each."""
+    results = [_check_before_compiling(path, dictionary) for path in paths]
+    pending = [i for i, (_, _, compile_it) in enumerate(results) if compile_it]
+    if pending:
+        with tempfile.TemporaryDirectory() as tmp:
+            jobs = [(paths[i], Path(tmp) / f"{n}-{paths[i].stem}.bin")
+                    for n, i in enumerate(pending)]
+            for i, message in zip(pending, compile_all(jobs, dictionary.path)):
+                if message is not None:
+                    results[i][0].append(_named(paths[i], message))
+    return [(problems, used) for problems, used, _ in results]
+
+
+def _check_before_compiling(path: Path, dictionary: Dictionary) -> tuple[list[str], list[str],
+                                                                         bool]:
+    """(problems, commands used, whether fprime-seqgen is still to compile it)."""
     try:
         size = path.stat().st_size
     except OSError as error:
-        return [f"{path}: cannot read: {error.strerror or error}"], []
+        return [f"{path}: cannot read: {error.strerror or error}"], [], False
     if size > MAX_SEQUENCE_BYTES:
-        return [f"{path}: {size} bytes: too large for a sequence ({MAX_SEQUENCE_BYTES} at most)"], []
+        return [f"{path}: {size} bytes: too large for a sequence ({MAX_SEQUENCE_BYTES} at "
+                f"most)"], [], False
     if path.suffix == ".fpy":
-        return _check_fpy(path, dictionary)
+        return *_check_fpy(path, dictionary), False
     return _check_seq(path, dictionary)
 
 
@@ -69,24 +93,17 @@ def _check_fpy(path: Path, dictionary: Dictionary) -> tuple[list[str], list[str]
         return compile_fpy(path, dictionary.path, Path(tmp) / f"{path.stem}.bin"), used
 
 
-def _check_seq(path: Path, dictionary: Dictionary) -> tuple[list[str], list[str]]:
-    from Ground.dryrun import SequenceInvalid, compile_sequence, parse
+def _check_seq(path: Path, dictionary: Dictionary) -> tuple[list[str], list[str], bool]:
+    from Ground.dryrun import SequenceInvalid, parse
     try:
         lines = parse(path)
     except SequenceInvalid as error:
-        return [_named(path, str(error))], []
+        return [_named(path, str(error))], [], False
     except (OSError, UnicodeError, ValueError) as error:
-        return [f"{path}: cannot read: {error}"], []
+        return [f"{path}: cannot read: {error}"], [], False
     used = sorted({line.mnemonic for line in lines})
     problems = check_lines(path, lines, dictionary.signatures())
-    if problems:
-        return problems, used
-    with tempfile.TemporaryDirectory() as tmp:
-        try:
-            compile_sequence(path, dictionary.path, Path(tmp) / f"{path.stem}.bin")
-        except SequenceInvalid as error:
-            return [_named(path, str(error))], used
-    return [], used
+    return problems, used, not problems
 
 
 def _named(path: Path, message: str) -> str:
@@ -98,12 +115,13 @@ def check_sequences(dictionary: Dictionary, paths: list[Path],
     files = find_sequences(paths)
     changes: list[Change] = diff(baseline, dictionary) if baseline is not None else []
     breaking = [c for c in changes if c.breaking and c.commands]
+    checked = check_files(files, dictionary)
+    before_change = check_files(files, baseline) if baseline is not None else []
     rows = []
-    for path in files:
-        problems, used = check_file(path, dictionary)
+    for n, (path, (problems, used)) in enumerate(zip(files, checked)):
         row = {"path": str(path), "ok": not problems, "problems": problems, "commands": used}
         if baseline is not None:
-            before, _ = check_file(path, baseline)
+            before, _ = before_change[n]
             row["valid_before"] = not before
             row["broken_by"] = [c.as_dict() for c in breaking
                                 if set(c.commands) & set(used)] if problems else []

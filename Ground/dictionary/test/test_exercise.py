@@ -96,8 +96,20 @@ def test_readable_report(project_dictionary, capsys):
     assert "Hbs.cmdDisp.CMD_NO_OP_STRING" in out and "arg1 = empty string" in out
 
 
-def run(project_dictionary, only, **kwargs):
-    return exercise(load(kwargs.pop("dictionary", project_dictionary)), only=only, **kwargs)
+@pytest.fixture(scope="module")
+def first_booted(tmp_path_factory):
+    """One first boot's storage, which the direct runs below start their systems from (each
+    run through main() above and below makes its own, as the tool does)."""
+    from Ground.dictionary.session import first_boot
+    return first_boot(tmp_path_factory.mktemp("first-boot"))
+
+
+@pytest.fixture
+def run(project_dictionary, first_booted):
+    def run_(only, **kwargs):
+        return exercise(load(kwargs.pop("dictionary", project_dictionary)), only=only,
+                        template=first_booted, **kwargs)
+    return run_
 
 
 def findings(report, cls):
@@ -124,7 +136,7 @@ def test_crash_is_reported(project_dictionary, monkeypatch, tmp_path, capsys):
     assert all(all(r["noop_after"].values()) for r in report["commands"])
 
 
-def test_valid_boundary_value_refused_is_a_contradiction(project_dictionary, monkeypatch):
+def test_valid_boundary_value_refused_is_a_contradiction(run, monkeypatch):
     def narrow(self, opCode, cmdSeq, arg1, arg2, arg3):
         if arg1 == -2**31:
             self.log_WARNING_HI_TooManyCommands(opCode)        # some reason on record
@@ -132,7 +144,7 @@ def test_valid_boundary_value_refused_is_a_contradiction(project_dictionary, mon
             return
         self.cmdResponse_out(opCode, cmdSeq, CMD_OK)
     monkeypatch.setattr(CmdDispatcher, "CMD_TEST_CMD_1_cmdHandler", narrow)
-    report = run(project_dictionary, "Rce.cmdDisp.CMD_TEST_CMD_1")
+    report = run("Rce.cmdDisp.CMD_TEST_CMD_1")
     (finding,) = report["findings"]
     assert finding["class"] == "contradiction" and finding["case"] == "arg1 = I32 min"
     assert "a value its type allows was refused: VALIDATION_ERROR" in finding["detail"]
@@ -140,26 +152,26 @@ def test_valid_boundary_value_refused_is_a_contradiction(project_dictionary, mon
     # Declaring the narrower domain in the table makes it expected.
     monkeypatch.setitem(setup_table.SETUP, "Svc.CmdDispatcher.CMD_TEST_CMD_1",
                         SetUp("test", refuses={"arg1": "the most negative value is refused"}))
-    report = run(project_dictionary, "Rce.cmdDisp.CMD_TEST_CMD_1")
+    report = run("Rce.cmdDisp.CMD_TEST_CMD_1")
     assert report["ok"]
     assert cases(report["commands"][0])["arg1 = I32 min"]["verdict"] == "refused as declared"
 
 
-def test_state_left_by_earlier_cases_is_not_blamed_on_the_value(project_dictionary, monkeypatch):
+def test_state_left_by_earlier_cases_is_not_blamed_on_the_value(run, monkeypatch):
     """BUSY after the first string on one system: the value is retried on a fresh one."""
     def once(self, opCode, cmdSeq, arg1):
         busy = getattr(self, "_echoed", False)
         self._echoed = True
         self.cmdResponse_out(opCode, cmdSeq, "BUSY" if busy else CMD_OK)
     monkeypatch.setattr(CmdDispatcher, "CMD_NO_OP_STRING_cmdHandler", once)
-    report = run(project_dictionary, "Rce.cmdDisp.CMD_NO_OP_STRING")
+    report = run("Rce.cmdDisp.CMD_NO_OP_STRING")
     assert report["ok"], report["findings"]
     row = report["commands"][0]
     assert cases(row)["arg1 = empty string"]["verdict"] == "accepted on a fresh system"
     assert row["sessions"] >= 3
 
 
-def test_malformed_packet_accepted_is_a_contradiction(project_dictionary, monkeypatch):
+def test_malformed_packet_accepted_is_a_contradiction(run, monkeypatch):
     import Fw.component
     real = Fw.component.deserialize_args
 
@@ -171,16 +183,16 @@ def test_malformed_packet_accepted_is_a_contradiction(project_dictionary, monkey
                 continue
         return real(args, buf, what)
     monkeypatch.setattr(Fw.component, "deserialize_args", lenient)
-    report = run(project_dictionary, "Rce.cmdDisp.CMD_NO_OP_STRING")
+    report = run("Rce.cmdDisp.CMD_NO_OP_STRING")
     bad = findings(report, "contradiction")
     assert [f["case"] for f in bad] == ["one byte long"]
     assert "a malformed packet was accepted (expected FORMAT_ERROR)" in bad[0]["detail"]
 
 
-def test_hang_is_reported_and_the_system_still_checked(project_dictionary, monkeypatch):
+def test_hang_is_reported_and_the_system_still_checked(run, monkeypatch):
     monkeypatch.setattr(CmdDispatcher, "CMD_NO_OP_STRING_cmdHandler",
                         lambda self, opCode, cmdSeq, arg1: None)   # never answers
-    report = run(project_dictionary, "Hbs.cmdDisp.CMD_NO_OP_STRING")
+    report = run("Hbs.cmdDisp.CMD_NO_OP_STRING")
     row = report["commands"][0]
     assert not row["exercised"] and row["reason"] == "its nominal case was never answered"
     hangs = findings(report, "hang")
@@ -190,7 +202,7 @@ def test_hang_is_reported_and_the_system_still_checked(project_dictionary, monke
     assert report["summary"]["not_exercised"] == 1
 
 
-def test_handler_looping_forever_is_a_hang(project_dictionary, monkeypatch):
+def test_handler_looping_forever_is_a_hang(run, monkeypatch):
     """Virtual time cannot time out a handler that never returns: the wall clock does."""
     from Ground.dictionary import session
     monkeypatch.setattr(session, "WALL_LIMIT_S", 1.0)
@@ -200,7 +212,7 @@ def test_handler_looping_forever_is_a_hang(project_dictionary, monkeypatch):
             pass
         self.cmdResponse_out(opCode, cmdSeq, CMD_OK)
     monkeypatch.setattr(CmdDispatcher, "CMD_TEST_CMD_1_cmdHandler", endless)
-    report = run(project_dictionary, "Rce.cmdDisp.CMD_TEST_CMD_1")
+    report = run("Rce.cmdDisp.CMD_TEST_CMD_1")
     (finding,) = report["findings"]
     assert finding["class"] == "hang" and finding["case"] == "arg3 = U8 max"
     assert finding["detail"].startswith("stuck: still computing after 1 s of wall time")
@@ -208,12 +220,12 @@ def test_handler_looping_forever_is_a_hang(project_dictionary, monkeypatch):
     assert row["exercised"] and cases(row)["one byte long"]["response"] == "FORMAT_ERROR"
 
 
-def test_system_that_stops_answering_is_reported(project_dictionary, monkeypatch):
+def test_system_that_stops_answering_is_reported(run, monkeypatch):
     def forget_everything(self, opCode, cmdSeq, arg1, arg2, arg3):
         self.opcode_ports.clear()
         self.cmdResponse_out(opCode, cmdSeq, CMD_OK)
     monkeypatch.setattr(CmdDispatcher, "CMD_TEST_CMD_1_cmdHandler", forget_everything)
-    report = run(project_dictionary, "Rce.cmdDisp.CMD_TEST_CMD_1")
+    report = run("Rce.cmdDisp.CMD_TEST_CMD_1")
     deaf = findings(report, "unresponsive")
     assert {f["detail"] for f in deaf} == {"Rce.cmdDisp.CMD_NO_OP was not answered afterwards",
                                           "Hbs.cmdDisp.CMD_NO_OP was not answered afterwards"}
@@ -221,7 +233,7 @@ def test_system_that_stops_answering_is_reported(project_dictionary, monkeypatch
                                                    "Hbs.cmdDisp.CMD_NO_OP": False}
 
 
-def test_dictionary_that_disagrees_with_the_system(project_dictionary, tmp_path):
+def test_dictionary_that_disagrees_with_the_system(project_dictionary, run, tmp_path):
     """An old or wrong dictionary: an argument the system decodes differently, a command the
     system does not have, a command the system has that the dictionary lacks."""
     data = json.loads(project_dictionary.read_text())
@@ -233,7 +245,7 @@ def test_dictionary_that_disagrees_with_the_system(project_dictionary, tmp_path)
     data["commands"].append(ghost)
     wrong = tmp_path / "wrong.json"
     wrong.write_text(json.dumps(data))
-    report = run(project_dictionary, "Rce.cmdDisp.*", dictionary=wrong)
+    report = run("Rce.cmdDisp.*", dictionary=wrong)
     got = {(f["class"], f["command"], f["case"]) for f in report["findings"]}
     assert ("contradiction", "Rce.cmdDisp.CMD_TEST_CMD_1", "nominal") in got
     assert ("contradiction", "Rce.cmdDisp.CMD_GHOST", "nominal") in got
@@ -244,43 +256,43 @@ def test_dictionary_that_disagrees_with_the_system(project_dictionary, tmp_path)
     assert report["registered_not_in_dictionary"] == ["0x103"]
 
 
-def test_command_needing_set_up_it_was_not_given(project_dictionary, monkeypatch):
+def test_command_needing_set_up_it_was_not_given(run, monkeypatch):
     monkeypatch.delitem(setup_table.SETUP, "Svc.PrmDb.PRM_COMMIT_STAGED")
-    report = run(project_dictionary, "Rce.prmDb.PRM_COMMIT_STAGED")
+    report = run("Rce.prmDb.PRM_COMMIT_STAGED")
     (finding,) = report["findings"]
     assert finding["class"] == "nominal refused" and finding["case"] == "nominal"
     assert finding["detail"].startswith("VALIDATION_ERROR (Rce.prmDb.PrmDbFileLoadInvalidAction")
 
 
-def test_listed_command_is_reported_with_its_reason_not_run(project_dictionary, monkeypatch):
+def test_listed_command_is_reported_with_its_reason_not_run(run, monkeypatch):
     monkeypatch.setitem(setup_table.SETUP, "Rce.cmdDisp.CMD_NO_OP_STRING",
                         NotExercised("needs the flight hardware"))
-    report = run(project_dictionary, "Rce.cmdDisp.CMD_NO_OP*")
+    report = run("Rce.cmdDisp.CMD_NO_OP*")
     row = rows(report)["Rce.cmdDisp.CMD_NO_OP_STRING"]
     assert row["listed"] and row["reason"] == "needs the flight hardware" and row["cases"] == []
     assert report["ok"]
     assert report["summary"]["exercised"] == 1 and report["summary"]["listed_not_exercised"] == 1
 
 
-def test_failed_set_up_means_not_exercised(project_dictionary, monkeypatch):
+def test_failed_set_up_means_not_exercised(run, monkeypatch):
     monkeypatch.setitem(setup_table.SETUP, "Svc.CmdDispatcher.CMD_NO_OP_STRING",
                         SetUp("broken", before=(Before("CMD_TEST_CMD_1", (1, 2.0, 300)),)))
-    report = run(project_dictionary, "Rce.cmdDisp.CMD_NO_OP_STRING")
+    report = run("Rce.cmdDisp.CMD_NO_OP_STRING")
     (finding,) = report["findings"]
     assert finding["class"] == "not exercised"
     assert "300 is out of range for U8" in finding["detail"]
     assert report["summary"]["not_exercised"] == 1
 
 
-def test_stale_set_up_entry_is_listed(project_dictionary, monkeypatch):
+def test_stale_set_up_entry_is_listed(run, monkeypatch):
     monkeypatch.setitem(setup_table.SETUP, "Svc.CmdDispatcher.CMD_RENAMED_LONG_AGO", SetUp("old"))
     monkeypatch.setitem(setup_table.SETUP, "Rce.cmdDisp.CMD_GONE", SetUp("old"))
     monkeypatch.setitem(setup_table.SETUP, "Components.Elsewhere.CMD_X", SetUp("other system"))
-    report = run(project_dictionary, "Rce.cmdDisp.CMD_NO_OP")
+    report = run("Rce.cmdDisp.CMD_NO_OP")
     assert report["stale_setup"] == ["Rce.cmdDisp.CMD_GONE", "Svc.CmdDispatcher.CMD_RENAMED_LONG_AGO"]
 
 
-def test_prepare_writes_a_file_in_the_deployment_storage(project_dictionary, monkeypatch):
+def test_prepare_writes_a_file_in_the_deployment_storage(project_dictionary, run, monkeypatch):
     """A prepare function runs after the set-up commands, given the deployment's storage; a
     failing one means the command is not exercised, with the reason."""
     from Ground.dictionary.exercise import compile_text
@@ -294,7 +306,7 @@ def test_prepare_writes_a_file_in_the_deployment_storage(project_dictionary, mon
     monkeypatch.setitem(setup_table.SETUP, "Svc.CmdSequencer.CS_VALIDATE", SetUp(
         "test", before=(Before("CS_AUTO"),), prepare=prepare,
         nominal={"fileName": "made/seq.bin"}, refuses={"fileName": "a file"}))
-    report = run(project_dictionary, "Rce.cmdSeq.CS_VALIDATE")
+    report = run("Rce.cmdSeq.CS_VALIDATE")
     assert report["ok"] and seen and set(seen) == {"Rce"}
     nominal = cases(report["commands"][0])["nominal"]
     assert any(e["name"] == "Rce.cmdSeq.CS_SequenceValid" and "made/seq.bin" in e["text"]
@@ -304,7 +316,7 @@ def test_prepare_writes_a_file_in_the_deployment_storage(project_dictionary, mon
         raise OSError("disk full")
     monkeypatch.setitem(setup_table.SETUP, "Svc.CmdSequencer.CS_VALIDATE",
                         SetUp("test", prepare=failing))
-    report = run(project_dictionary, "Rce.cmdSeq.CS_VALIDATE")
+    report = run("Rce.cmdSeq.CS_VALIDATE")
     assert report["findings"][0]["class"] == "not exercised"
     assert "set-up preparation failed: OSError: disk full" in report["findings"][0]["detail"]
 
@@ -330,7 +342,7 @@ def test_set_up_sequences_compile_against_the_dictionary(cpp_dictionary, project
         compile_text("R00:00:00 Rce.cmdDisp.CMD_NOPE\n", project_dictionary)
 
 
-def test_set_up_across_instances_and_deployments(project_dictionary, monkeypatch):
+def test_set_up_across_instances_and_deployments(run, monkeypatch):
     """A set-up command of another instance (by its dictionary name), a file put in another
     deployment's storage."""
     from Ground.dictionary.setup_table import Staged
@@ -341,7 +353,7 @@ def test_set_up_across_instances_and_deployments(project_dictionary, monkeypatch
     monkeypatch.setitem(setup_table.SETUP, "Rce.hbsFileSend.SendFile", SetUp(
         "test", files=(Staged("elsewhere/a.bin", data=b"abc", deployment="Hbs"),),
         nominal={"sourceFileName": "elsewhere/a.bin", "destFileName": "copy.bin"}))
-    report = run(project_dictionary, "Rce.*.SendFile")
+    report = run("Rce.*.SendFile")
     assert [f["command"] for f in report["findings"]] == ["Rce.hbsFileSend.SendFile"]
     (finding,) = report["findings"]
     assert finding["class"] == "nominal refused" and "FileOpenError" in finding["detail"]

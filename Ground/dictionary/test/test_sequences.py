@@ -95,13 +95,41 @@ def test_syntax_error_and_unreadable_file_are_problems_not_crashes(tmp_path, pro
 
 def test_seqgen_is_the_last_check(tmp_path, project_dictionary, monkeypatch):
     """A sequence the rules accept is compiled with fprime-seqgen, as the dry run does."""
-    import Ground.dryrun as dryrun
+    from Ground.dictionary import sequences
     calls = []
-    real = dryrun.compile_sequence
-    monkeypatch.setattr(dryrun, "compile_sequence", lambda *a: calls.append(a) or real(*a))
+    real = sequences.compile_all
+    monkeypatch.setattr(sequences, "compile_all", lambda *a: calls.append(a) or real(*a))
     shutil.copy(SEQUENCES / "checkout.seq", tmp_path / "checkout.seq")
     assert check_sequences(load(project_dictionary), [tmp_path])["ok"]
     assert len(calls) == 1 and calls[0][1] == project_dictionary
+    assert [source.name for source, _ in calls[0][0]] == ["checkout.seq"]
+
+
+def test_one_seqgen_run_says_what_fprime_seqgen_says(tmp_path, project_dictionary):
+    """Ground.dictionary.seqgen compiles several sequences in one process: the same binary
+    as the fprime-seqgen command (the dry run's compile_sequence) writes, the same message
+    when one does not compile, each sequence on its own."""
+    from Ground.dictionary.seqgen import compile_all
+    from Ground.dryrun import compile_sequence
+    sources = {"good": (SEQUENCES / "checkout.seq").read_text(),
+               "range": "R00:00:00 Rce.cmdDisp.CMD_TEST_CMD_1 1 2.0 300\n",
+               "syntax": "R00:00:00 Rce.cmdDisp.CMD_NO_OP\nnot a record\n"}
+    jobs = []
+    for name, text in sources.items():
+        (tmp_path / f"{name}.seq").write_text(text)
+        jobs.append((tmp_path / f"{name}.seq", tmp_path / f"{name}.batch.bin"))
+    batch = dict(zip(sources, compile_all(jobs, project_dictionary)))
+    assert batch["good"] is None and batch["range"] and batch["syntax"]
+    for name, (source, binary) in zip(sources, jobs):
+        try:
+            compile_sequence(source, project_dictionary, tmp_path / f"{name}.bin")
+            alone = None
+        except SequenceInvalid as error:
+            alone = str(error)
+        assert batch[name] == alone, name
+    assert (tmp_path / "good.batch.bin").read_bytes() == (tmp_path / "good.bin").read_bytes()
+    assert "out of range" in batch["range"] and "syntax error" in batch["syntax"]
+    assert not (tmp_path / "range.batch.bin").exists()
 
 
 @pytest.mark.parametrize("make,message", [
