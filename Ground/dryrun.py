@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import functools
 import json
 import logging
 import math
@@ -61,14 +62,21 @@ class Line:
 
 
 # ---------------------------------------------------------------------- validation
+@functools.lru_cache(maxsize=1)
+def _sequence_parser():
+    """The GDS's sequence parser, made once: building its grammar costs several times parsing
+    a sequence (it keeps no state between files)."""
+    from fprime_gds.common.parsers.lark_seq_parser import LarkSeqFileParser
+    return LarkSeqFileParser()
+
+
 def parse(path: Path) -> list[Line]:
     """Parses with the GDS's own sequence grammar (as fprime-seqgen does)."""
     from fprime_gds.common.data_types.exceptions import GseControllerParsingException
     from fprime_gds.common.models.common.command import Descriptor
-    from fprime_gds.common.parsers.lark_seq_parser import LarkSeqFileParser
     lines = []
     try:
-        for index, descriptor, secs, usecs, mnemonic, args in LarkSeqFileParser().parse(str(path)):
+        for index, descriptor, secs, usecs, mnemonic, args in _sequence_parser().parse(str(path)):
             relative = descriptor == Descriptor.RELATIVE
             lines.append(Line(index + 1, relative, secs, usecs, mnemonic, list(args)))
     except GseControllerParsingException as error:
