@@ -1,8 +1,8 @@
 """fprime-seqgen over many sequences in one process.
 
 The fprime-seqgen command compiles one sequence per run, and most of each run is starting
-Python and importing fprime-gds (about half a CPU second). A check of a whole library (or a
-test's set-up sequences) compiles them all in one child process instead, with the function
+Python and importing fprime-gds (about half a CPU second). A check of a whole library (or the
+exerciser's set-up sequences) compiles them all in one child process instead, with the function
 the command itself runs (fprime_gds.common.tools.seqgen.generateSequence, which its module
 offers for this use), the command's default time base, and the message the command prints
 when a sequence does not compile. A child process, not this one, so that fprime-gds's
