@@ -9,7 +9,8 @@ BENCH_FILES = ("test_bench",)
 # Tests that wait on a live GDS in wall-clock time (its start, the paced deployments, the web UI):
 # collected first, so that the parallel workers (pytest-xdist, pyproject's addopts) start them early
 # and their waits overlap the CPU-bound tests instead of ending the run.
-LIVE_GDS = ("tests/integration/", "tests/test_gds_", "tests/test_readme_operator.py")
+LIVE_GDS = ("tests/integration/", "tests/test_checkout_live.py", "tests/test_gds_",
+            "tests/test_readme_operator.py")
 # The integration tests share one GDS session (a session fixture): one worker runs them all.
 ONE_GDS_SESSION = "tests/integration/"
 

@@ -18,7 +18,7 @@ import pytest
 
 from Ground.session import free_port
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parent.parent
 # Debian's packages install them in /usr/bin; a PATH without it still finds them.
 CHROMIUM = (shutil.which("chromium") or shutil.which("chromium-browser")
             or shutil.which("chromium", path="/usr/bin"))
