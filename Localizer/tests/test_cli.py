@@ -1,10 +1,14 @@
 """The command line: match on files (JSON out), clear errors, dispatch to the onboard program."""
 
+import contextlib
+import io
 import json
 import math
+import runpy
 import subprocess
 import sys
 import types
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -61,18 +65,40 @@ def test_unknown_command():
 # --- every CLI error is one line "error: ..." with exit 2 (issue 14, item 7) -----------------------------
 
 @pytest.fixture(scope="module")
-def files(tmp_path_factory):
-    from Localizer.synthetic import make_case
+def files(tmp_path_factory, rocky_case):
     d = tmp_path_factory.mktemp("cli")
-    case = make_case("rocky", 11)
-    save_map_package(d / "map.lmap", case.orbital)
-    save_orthomosaic(d / "ortho.npz", case.ortho)
-    return d, [str(x) for x in case.prior]
+    save_map_package(d / "map.lmap", rocky_case.orbital)  # the session's make_case("rocky", 11), only read
+    save_orthomosaic(d / "ortho.npz", rocky_case.ortho)
+    return d, [str(x) for x in rocky_case.prior]
 
 
 def _cli(args, **kw) -> subprocess.CompletedProcess:
+    """``python -m ARGS`` in a real process (start-up, ``__main__`` and exit status as a user gets them)."""
     return subprocess.run([sys.executable, "-m", *args], cwd=ROOT, capture_output=True, text=True,
                           timeout=120, **kw)
+
+
+def _cli_in_process(args) -> subprocess.CompletedProcess:
+    """``python -m ARGS`` run in this process, as ``python -m`` runs it (the module executed as
+    ``__main__``, its ``sys.exit`` status caught): the same code path as ``_cli`` without a new
+    interpreter's start-up, for the validation errors. ``_cli`` keeps real processes for a usage error,
+    a bad file, a closed pipe and a successful match."""
+    out, err = io.StringIO(), io.StringIO()
+    saved_argv = sys.argv
+    sys.argv = [args[0], *args[1:]]
+    status = 0
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), warnings.catch_warnings():
+            # runpy warns that an already imported module is executed again as __main__ (python -m
+            # never has it imported); that is the point here
+            warnings.simplefilter("ignore", RuntimeWarning)
+            try:
+                runpy.run_module(args[0], run_name="__main__", alter_sys=True)
+            except SystemExit as exc:
+                status = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    finally:
+        sys.argv = saved_argv
+    return subprocess.CompletedProcess(["python", "-m", *args], status, out.getvalue(), err.getvalue())
 
 
 def _one_line_error(p: subprocess.CompletedProcess, *needles: str) -> None:
@@ -85,14 +111,14 @@ def _one_line_error(p: subprocess.CompletedProcess, *needles: str) -> None:
 
 def test_bad_option_value_names_the_option(files):
     d, prior = files
-    p = _cli(["Localizer", "match", "--map", str(d / "map.lmap"), "--ortho", str(d / "ortho.npz"),
-              "--prior", *prior, "-o", "dem_weight=abc"])
+    p = _cli_in_process(["Localizer", "match", "--map", str(d / "map.lmap"), "--ortho", str(d / "ortho.npz"),
+                         "--prior", *prior, "-o", "dem_weight=abc"])
     _one_line_error(p, "dem_weight", "'abc'")
-    p = _cli(["Localizer", "match", "--map", str(d / "map.lmap"), "--ortho", str(d / "ortho.npz"),
-              "--prior", *prior, "-o", "no_such=1"])
+    p = _cli_in_process(["Localizer", "match", "--map", str(d / "map.lmap"), "--ortho", str(d / "ortho.npz"),
+                         "--prior", *prior, "-o", "no_such=1"])
     _one_line_error(p, "no_such")
-    p = _cli(["Localizer", "match", "--map", str(d / "map.lmap"), "--ortho", str(d / "ortho.npz"),
-              "--prior", *prior, "-o", "dem_weight"])
+    p = _cli_in_process(["Localizer", "match", "--map", str(d / "map.lmap"), "--ortho", str(d / "ortho.npz"),
+                         "--prior", *prior, "-o", "dem_weight"])
     _one_line_error(p, "key=value")
 
 
@@ -102,7 +128,8 @@ def test_wrong_file_kind_for_ortho(files, tmp_path):
     np.save(tmp_path / "a.npy", np.zeros(3))
     for f, needle in ((d / "map.lmap", "is a map package; give it to --map"), (tmp_path / "x.json", "JSON"),
                       (tmp_path / "a.npy", "single NumPy array")):
-        p = _cli(["Localizer", "match", "--map", str(d / "map.lmap"), "--ortho", str(f), "--prior", *prior])
+        p = _cli_in_process(["Localizer", "match", "--map", str(d / "map.lmap"), "--ortho", str(f),
+                             "--prior", *prior])
         _one_line_error(p, needle)
         assert "pickle" not in p.stderr
 
@@ -120,12 +147,12 @@ def test_broken_pipe_prints_no_traceback(files):
 def test_output_option_is_spelt_like_localize_with_out_as_alias(files, tmp_path):
     d, prior = files
     base = ["Localizer", "match", "--map", str(d / "map.lmap"), "--ortho", str(d / "ortho.npz"), "--prior", *prior]
-    for spelling in ("--output", "--out"):
-        p = _cli(base + [spelling, str(tmp_path / f"{spelling[2:]}.json")])
+    for spelling, run in (("--output", _cli), ("--out", _cli_in_process)):  # a real process for one of them
+        p = run(base + [spelling, str(tmp_path / f"{spelling[2:]}.json")])
         assert p.returncode == 0, p.stderr
         assert json.loads((tmp_path / f"{spelling[2:]}.json").read_text())["method"] == "census"
-    _one_line_error(_cli(base + ["--output", str(tmp_path)]), "names a directory")
-    _one_line_error(_cli(base + ["--output", str(tmp_path / "missing" / "r.json")]), "does not exist")
+    _one_line_error(_cli_in_process(base + ["--output", str(tmp_path)]), "names a directory")
+    _one_line_error(_cli_in_process(base + ["--output", str(tmp_path / "missing" / "r.json")]), "does not exist")
     assert not (tmp_path / "missing").exists()
 
 
@@ -143,7 +170,13 @@ def test_output_option_is_spelt_like_localize_with_out_as_alias(files, tmp_path)
     (["Localizer.stereo.radiometry", "fit"], "required"),
 ])
 def test_usage_errors_are_one_line(args, needle):
-    p = _cli(args)
+    p = _cli_in_process(args)
     assert p.returncode == 2, p.stderr
     assert p.stderr.startswith("error: ") and "Traceback" not in p.stderr, p.stderr
     assert needle in p.stderr
+
+
+def test_a_usage_error_in_a_real_process_is_one_line_with_status_2():
+    """``_cli_in_process`` stands for ``python -m`` in the tests above; this one is the real thing."""
+    p = _cli(["Localizer", "match", "--map", "m", "--ortho", "o", "--prior", "1", "x"])
+    _one_line_error(p, "invalid float")
