@@ -19,7 +19,8 @@ single-threaded process, and figures. Each case's records are appended to ``reco
 ``--quick`` (the tests' mode) runs four realistic evaluation cases (rocky and ripples in the nominal set,
 plains and a truth-outside-the-disc dunes case in the hard set) at a 15 m search radius with census, NCC and
 DEM, times census, NCC and DEM (3 repeats) in a fresh process and draws the figures: it checks that
-everything runs and writes its outputs, not the accuracy.
+everything runs and writes its outputs, not the accuracy. ``--legacy --quick`` runs one case per terrain kind
+and sun set, also at 15 m, without the DEM-weight sweep, and sizes the packages of a 100 m x 200 m map.
 """
 from __future__ import annotations
 
@@ -38,8 +39,8 @@ from .benchstats import by_kind_table, markdown_table, summarise, targets, targe
 REALISTIC_METHODS = ("census", "ncc", "dem")
 QUICK_CASES = (("nominal", "rocky", 0), ("nominal", "ripples", 1), ("hard", "plains", 2), ("hard", "dunes", 3))
 DEFAULT_PER_KIND = 53  # x 5 kinds = 265 cases per sun set
-# The quick mode's cases search 15 m: the world a case is generated on grows with the radius, and the quick
-# mode checks that everything runs, not the accuracy at 30 m.
+# The quick modes' cases (realistic and legacy) search 15 m: the world a case is generated on grows with the
+# radius, and a quick mode checks that everything runs, not the accuracy at 30 m.
 QUICK_RADIUS_M = 15.0
 
 
@@ -272,7 +273,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             from .errors import InputError
             raise InputError(f"--radius must be in (0, 100] m, got {args.radius:g}")
         if args.radius is None:
-            args.radius = QUICK_RADIUS_M if args.quick and not args.legacy else 30.0
+            args.radius = QUICK_RADIUS_M if args.quick else 30.0
         if args.legacy:
             from . import benchlegacy
             args.out = args.out or Path("bench-results/localizer-legacy")

@@ -132,23 +132,27 @@ def fresh_timing(quick: bool) -> dict[str, Any]:
 
 
 def map_sizes(quick: bool) -> dict[str, Any]:
-    """Map package sizes for a multi-kilometre route (0.25 m and 0.5 m appearance)."""
+    """Map package sizes for a multi-kilometre route (0.25 m and 0.5 m appearance).
+
+    ``quick`` (the tests' mode) does the same on a 100 m x 200 m map masked 50 m around the route (so some
+    of the map is still masked off): it checks that every step runs, not the sizes."""
     from .mappackage import save_map_package
     from .mapprep import package_sizes, prepare_map
     from .synthetic.orbital import render_orbital
     from .synthetic.terrain import make_world
-    h, w = (200.0, 400.0) if quick else (1000.0, 2000.0)
+    h, w = (100.0, 200.0) if quick else (1000.0, 2000.0)
+    mask_radius_m = 50.0 if quick else 100.0
     world = make_world("rocky", 77, size_m=(h, w), res_m=0.25)
     orbital = render_orbital(world, seed=77)
     e0, n0 = orbital.origin
     frac = np.array([[0.05, 0.9], [0.3, 0.1], [0.55, 0.85], [0.8, 0.15], [0.95, 0.6]])
     route = np.stack([e0 + frac[:, 0] * w, n0 - frac[:, 1] * h], axis=1)
     length = float(np.hypot(*np.diff(route, axis=0).T).sum())
-    out: dict[str, Any] = {"route_length_m": length, "map_extent_m": [h, w],
+    out: dict[str, Any] = {"route_length_m": length, "map_extent_m": [h, w], "mask_radius_m": mask_radius_m,
                            "raw_bytes": int(orbital.appearance.nbytes + orbital.dem.size * 2)}
     for label, reduce in (("0.25m", None), ("0.5m", 0.5)):
         t0 = time.perf_counter()
-        prep = prepare_map(orbital, route, mask_radius_m=100.0, reduce_to_m=reduce)
+        prep = prepare_map(orbital, route, mask_radius_m=mask_radius_m, reduce_to_m=reduce)
         with tempfile.TemporaryDirectory() as d:
             size = save_map_package(Path(d) / "map.lmap", prep)
         sizes = package_sizes(prep)

@@ -55,7 +55,9 @@ def test_quick_legacy_benchmark(tmp_path):
     data = json.loads((tmp_path / "bench.json").read_text())
     assert data["config"]["mode"] == "legacy" and data["config"]["cases"] == 2
     assert data["summary"]["nominal"]["census"]["max_m"] < 1.0
-    assert data["map_sizes"]["0.5m"]["package_bytes"] < data["map_sizes"]["0.25m"]["package_bytes"]
+    sizes = data["map_sizes"]
+    assert sizes["0.5m"]["package_bytes"] < sizes["0.25m"]["package_bytes"]
+    assert 0.9 < sizes["0.25m"]["kept_fraction"] < 1.0  # the route mask removed part of the map
 
 
 def test_summary_counts():
