@@ -226,9 +226,10 @@ def stage_summary(records: list[dict[str, Any]]) -> dict[str, float]:
     return out
 
 
-def onboard_timing(width: int, repeats: int, workdir: Path) -> dict[str, Any]:
-    """Median single-core time and peak memory of ``python -m Localizer localize`` on 5 pairs, fresh process
-    per run (rendering excluded: the panorama is written first)."""
+def onboard_timing(width: int, repeats: int, workdir: Path, wedges: int = 5) -> dict[str, Any]:
+    """Median single-core time and peak memory of ``python -m Localizer localize`` on ``wedges`` pairs (5; the
+    quick mode's 2 check that it runs, not its time), fresh process per run (rendering excluded: the
+    panorama is written first)."""
     from .. import onboard
     from ..mappackage import save_map_package
     from ..render import Scene, Sun, default_wedges, render_panorama
@@ -239,7 +240,7 @@ def onboard_timing(width: int, repeats: int, workdir: Path) -> dict[str, Any]:
     save_map_package(workdir / "site.cmap", case.orbital)
     le, ln = local_position(case.world, *case.truth, case.orbital.latitude_true_scale_deg)
     pano, _ = render_panorama(Scene(terrain_from_world(case.world), Sun(*case.rover_sun)),
-                              navcam_rig(width, width * 3 // 4), le, ln, 40.0, default_wedges(5), seed=9001)
+                              navcam_rig(width, width * 3 // 4), le, ln, 40.0, default_wedges(wedges), seed=9001)
     pano.save(workdir / "pano")
     onboard.write_input(workdir / "input.json", map_file=workdir / "site.cmap",
                         panorama_file=workdir / "pano" / "panorama.json", prior=case.prior,
@@ -263,7 +264,7 @@ def onboard_timing(width: int, repeats: int, workdir: Path) -> dict[str, Any]:
                      "error_m": math.hypot(res["position"]["easting"] - case.truth[0],
                                            res["position"]["northing"] - case.truth[1])})
     keys = runs[0].keys()
-    return {"width": width, "repeats": repeats, "median": {k: float(np.median([r[k] for r in runs])) for k in keys},
+    return {"width": width, "wedges": wedges, "repeats": repeats, "median": {k: float(np.median([r[k] for r in runs])) for k in keys},
             "max_peak_memory_mb": float(max(r["peak_memory_mb"] for r in runs)), "load_average": os.getloadavg()}
 
 
@@ -282,7 +283,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--per-kind", type=int, default=None, help="panoramas per terrain kind and set (33; quick 1)")
     p.add_argument("--width", type=int, default=None, help="image width, 4:3 (640; quick 320)")
     p.add_argument("--jobs", type=int, default=1, help="worker processes (stage times then share the cores)")
-    p.add_argument("--radius", type=float, default=30.0)
+    p.add_argument("--radius", type=float, default=None,
+                   help="search radius, m (30; quick 15: a smaller world to generate, as Localizer.bench --quick)")
     p.add_argument("--seed-base", type=int, default=3000)
     p.add_argument("--timing-repeats", type=int, default=None, help="onboard program runs for timing (5; quick 1)")
     p.add_argument("--oversample", type=float, default=1.25,
@@ -298,6 +300,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     kinds = tuple(args.kinds.split(",")) if args.kinds else (KINDS if realistic else LEGACY_KINDS)
     per_kind = args.per_kind or (1 if args.quick else 33)
     width = args.width or (320 if args.quick else 640)
+    if args.radius is None:
+        args.radius = 15.0 if args.quick else 30.0
     hard = tuple(m for m in args.hard_methods.split(",") if m)
     # realistic: the seed is the case index (its own stream per split, set and kind); legacy: base*(set+1)+i
     jobs = [(kind, i if realistic else args.seed_base * (si + 1) + i, s, args.radius, width, hard,
@@ -347,7 +351,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     _print(result)
     with tempfile.TemporaryDirectory() as d:
         result["onboard_timing"] = onboard_timing(width if args.quick else 640,
-                                                  args.timing_repeats or (1 if args.quick else 5), Path(d))
+                                                  args.timing_repeats or (1 if args.quick else 5), Path(d),
+                                                  wedges=2 if args.quick else 5)
     print("onboard program (single core, fresh process):", json.dumps(result["onboard_timing"]), flush=True)
     result["records"] = records
     args.out.mkdir(parents=True, exist_ok=True)
