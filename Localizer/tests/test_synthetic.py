@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from Localizer.synthetic import KINDS, make_case, make_world
+from Localizer.synthetic.cases import case_suns, sun_azimuth_difference_deg
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -42,7 +43,13 @@ def test_rover_view_properties(rocky_case):
     assert np.array_equal(c2.ortho.appearance, o.appearance, equal_nan=True)
 
 
-def test_hard_case_has_large_sun_change():
-    diffs = [make_case("plains", s, max_sun_azimuth_diff_deg=180.0).sun_azimuth_difference_deg for s in range(4)]
-    nominal = [make_case("plains", s).sun_azimuth_difference_deg for s in range(4)]
+def test_hard_case_has_large_sun_change(plains_case):
+    # case_suns draws what make_case draws (checked on the session's nominal case and one hard case),
+    # without rendering the other cases
+    assert case_suns(12) == (plains_case.map_sun, plains_case.rover_sun)
+    hard = make_case("plains", 0, max_sun_azimuth_diff_deg=180.0)
+    assert case_suns(0, max_sun_azimuth_diff_deg=180.0) == (hard.map_sun, hard.rover_sun)
+    diffs = [sun_azimuth_difference_deg(*case_suns(s, max_sun_azimuth_diff_deg=180.0)) for s in range(4)]
+    nominal = [sun_azimuth_difference_deg(*case_suns(s)) for s in range(4)]
+    assert diffs[0] == hard.sun_azimuth_difference_deg
     assert max(nominal) <= 30.0 and max(diffs) > 30.0
