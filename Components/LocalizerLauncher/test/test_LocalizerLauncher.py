@@ -78,8 +78,8 @@ def test_a_timed_out_run_ends_at_its_timeout(tmp_path):
     rig = Rig(tmp_path, "endless_loop")
     rig.put_input()
     start = rig.runtime.now_us
-    seq = rig.command("LOC_RUN", "loc/in/input.json", "loc/out/r.json", 2)
-    rig.runtime.run_until(start + seconds(2) - 1)
+    seq = rig.command("LOC_RUN", "loc/in/input.json", "loc/out/r.json", 1)  # the loop burns CPU until then
+    rig.runtime.run_until(start + seconds(1) - 1)
     assert rig.response(seq) is None
     rig.runtime.run_for(2)
     assert rig.response(seq) == "EXECUTION_ERROR"
@@ -173,8 +173,8 @@ def test_bad_arguments_are_refused(rig, input, output, timeout, reason):
 def test_a_second_run_while_one_runs_is_busy(tmp_path):
     rig = Rig(tmp_path, "endless_loop")
     rig.put_input()
-    first = rig.command("LOC_RUN", "loc/in/input.json", "loc/out/r.json", 3)
-    second = rig.command("LOC_RUN", "loc/in/input.json", "loc/out/r2.json", 3)
+    first = rig.command("LOC_RUN", "loc/in/input.json", "loc/out/r.json", 1)  # the loop burns CPU until then
+    second = rig.command("LOC_RUN", "loc/in/input.json", "loc/out/r2.json", 1)
     assert rig.response(second) == "BUSY" and "in progress" in rig.events("LaunchRefused")[0].args[1]
     install = rig.command("LOC_INSTALL_PROGRAM")
     assert rig.response(install) == "BUSY"
