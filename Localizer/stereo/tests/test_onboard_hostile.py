@@ -240,7 +240,9 @@ def test_map_package_sizes_are_checked_before_decoding(inputs, tmp_path):
     d = _copy(inputs, tmp_path / "c")
 
     def bomb(meta, members):
-        members["dem.jxl"] = b"\x00" * (200 << 20)  # deflates to a few hundred kB
+        # deflates to a few kB; about 80 times the ~100 kB a 128 x 128 DEM member may have, refused from
+        # the size the ZIP directory declares
+        members["dem.jxl"] = b"\x00" * (8 << 20)
     _map_with(d, bomb)
     _refused(d, "dem.jxl", "allowed")
 
