@@ -1,14 +1,10 @@
 """The command line: match on files (JSON out), clear errors, dispatch to the onboard program."""
 
-import contextlib
-import io
 import json
 import math
-import runpy
 import subprocess
 import sys
 import types
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +13,7 @@ import pytest
 from Localizer.__main__ import main
 from Localizer.mappackage import save_map_package
 from Localizer.orthoio import load_orthomosaic, save_orthomosaic
+from Localizer.tests.inprocess import python_m as _cli_in_process
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -76,29 +73,6 @@ def _cli(args, **kw) -> subprocess.CompletedProcess:
     """``python -m ARGS`` in a real process (start-up, ``__main__`` and exit status as a user gets them)."""
     return subprocess.run([sys.executable, "-m", *args], cwd=ROOT, capture_output=True, text=True,
                           timeout=120, **kw)
-
-
-def _cli_in_process(args) -> subprocess.CompletedProcess:
-    """``python -m ARGS`` run in this process, as ``python -m`` runs it (the module executed as
-    ``__main__``, its ``sys.exit`` status caught): the same code path as ``_cli`` without a new
-    interpreter's start-up, for the validation errors. ``_cli`` keeps real processes for a usage error,
-    a bad file, a closed pipe and a successful match."""
-    out, err = io.StringIO(), io.StringIO()
-    saved_argv = sys.argv
-    sys.argv = [args[0], *args[1:]]
-    status = 0
-    try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), warnings.catch_warnings():
-            # runpy warns that an already imported module is executed again as __main__ (python -m
-            # never has it imported); that is the point here
-            warnings.simplefilter("ignore", RuntimeWarning)
-            try:
-                runpy.run_module(args[0], run_name="__main__", alter_sys=True)
-            except SystemExit as exc:
-                status = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
-    finally:
-        sys.argv = saved_argv
-    return subprocess.CompletedProcess(["python", "-m", *args], status, out.getvalue(), err.getvalue())
 
 
 def _one_line_error(p: subprocess.CompletedProcess, *needles: str) -> None:

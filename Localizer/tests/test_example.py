@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from Localizer.onboard import verify_result
+from Localizer.tests.inprocess import python_m
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -40,7 +41,6 @@ def test_example_files_and_readme_commands_work_as_written(tmp_path):
 
 def test_example_refuses_a_folder_that_is_not_empty(tmp_path):
     (tmp_path / "x").write_text("mine")
-    p = subprocess.run([sys.executable, "-m", "Localizer.example", str(tmp_path)], cwd=ROOT, capture_output=True,
-                       text=True, timeout=120)
+    p = python_m(["Localizer.example", str(tmp_path)])  # the real process is run by the test above
     assert p.returncode == 2 and p.stderr.startswith("error: ") and "not empty" in p.stderr
     assert [x.name for x in tmp_path.iterdir()] == ["x"]
