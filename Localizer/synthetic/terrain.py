@@ -97,8 +97,9 @@ def _add_rocks(rng: np.random.Generator, dem: np.ndarray, albedo: np.ndarray, re
         ya, yb, xa, xb = max(y0 - r, 0), min(y0 + r + 1, h), max(x0 - r, 0), min(x0 + r + 1, w)
         if ya >= yb or xa >= xb:
             continue
-        yy, xx = np.mgrid[ya:yb, xa:xb]
-        dy, dx = yy + 0.5 - ys[k], xx + 0.5 - xs[k]
+        # a column and a row broadcast, not np.mgrid's two full grids: the same values, element by element
+        dy = np.arange(ya, yb)[:, None] + 0.5 - ys[k]
+        dx = np.arange(xa, xb)[None, :] + 0.5 - xs[k]
         c, s = math.cos(angle[k]), math.sin(angle[k])
         u1, u2 = (c * dx + s * dy) / rad, (-s * dx + c * dy) / (rad * elong[k])
         q = 1.0 - u1 * u1 - u2 * u2
