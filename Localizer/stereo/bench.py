@@ -226,7 +226,8 @@ def stage_summary(records: list[dict[str, Any]]) -> dict[str, float]:
     return out
 
 
-def onboard_timing(width: int, repeats: int, workdir: Path, wedges: int = 5) -> dict[str, Any]:
+def onboard_timing(width: int, repeats: int, workdir: Path, wedges: int = 5,
+                   oversample: float = 1.25) -> dict[str, Any]:
     """Median single-core time and peak memory of ``python -m Localizer localize`` on ``wedges`` pairs (5; the
     quick mode's 2 check that it runs, not its time), fresh process per run (rendering excluded: the
     panorama is written first)."""
@@ -240,7 +241,8 @@ def onboard_timing(width: int, repeats: int, workdir: Path, wedges: int = 5) -> 
     save_map_package(workdir / "site.cmap", case.orbital)
     le, ln = local_position(case.world, *case.truth, case.orbital.latitude_true_scale_deg)
     pano, _ = render_panorama(Scene(terrain_from_world(case.world), Sun(*case.rover_sun)),
-                              navcam_rig(width, width * 3 // 4), le, ln, 40.0, default_wedges(wedges), seed=9001)
+                              navcam_rig(width, width * 3 // 4), le, ln, 40.0, default_wedges(wedges), seed=9001,
+                              oversample=oversample)
     pano.save(workdir / "pano")
     onboard.write_input(workdir / "input.json", map_file=workdir / "site.cmap",
                         panorama_file=workdir / "pano" / "panorama.json", prior=case.prior,
@@ -287,8 +289,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                    help="search radius, m (30; quick 15: a smaller world to generate, as Localizer.bench --quick)")
     p.add_argument("--seed-base", type=int, default=3000)
     p.add_argument("--timing-repeats", type=int, default=None, help="onboard program runs for timing (5; quick 1)")
-    p.add_argument("--oversample", type=float, default=1.25,
-                   help="renderer's angular oversampling of the spherical grid (1.25; 1.0 is faster)")
+    p.add_argument("--oversample", type=float, default=None,
+                   help="renderer's angular oversampling of the spherical grid (1.25; quick 1.0, faster)")
     p.add_argument("--kinds", default=None, help="terrain kinds, comma-separated (all)")
     p.add_argument("--hard-methods", default="mi", help="extra methods on the hard set, comma-separated")
     p.add_argument("--out", type=Path, default=Path("bench-results/stereo"))
@@ -302,6 +304,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     width = args.width or (320 if args.quick else 640)
     if args.radius is None:
         args.radius = 15.0 if args.quick else 30.0
+    if args.oversample is None:
+        args.oversample = 1.0 if args.quick else 1.25
     hard = tuple(m for m in args.hard_methods.split(",") if m)
     # realistic: the seed is the case index (its own stream per split, set and kind); legacy: base*(set+1)+i
     jobs = [(kind, i if realistic else args.seed_base * (si + 1) + i, s, args.radius, width, hard,
@@ -336,6 +340,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "config": {"mode": "realistic" if realistic else "legacy", "split": args.split if realistic else None,
                    "quick": args.quick, "per_kind": per_kind, "panoramas": len(jobs), "width": width,
                    "jobs": args.jobs, "seed_base": args.seed_base, "search_radius_m": args.radius,
+                   "oversample": args.oversample,
                    "machine": platform.machine(), "cpus": os.cpu_count(), "wall_s": wall,
                    "load_average_end": os.getloadavg()},
         "summary": summary,
@@ -352,7 +357,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as d:
         result["onboard_timing"] = onboard_timing(width if args.quick else 640,
                                                   args.timing_repeats or (1 if args.quick else 5), Path(d),
-                                                  wedges=2 if args.quick else 5)
+                                                  wedges=2 if args.quick else 5,
+                                                  oversample=1.0 if args.quick else 1.25)
     print("onboard program (single core, fresh process):", json.dumps(result["onboard_timing"]), flush=True)
     result["records"] = records
     args.out.mkdir(parents=True, exist_ok=True)
