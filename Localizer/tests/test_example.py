@@ -16,8 +16,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def test_example_files_and_readme_commands_work_as_written(tmp_path):
     d = tmp_path / "example"
-    p = subprocess.run([sys.executable, "-m", "Localizer.example", str(d)], cwd=ROOT, capture_output=True,
-                       text=True, timeout=300)
+    p = python_m(["Localizer.example", str(d)])  # the README's commands below run in real processes
     assert p.returncode == 0, p.stderr
     assert sorted(x.name for x in d.iterdir()) == ["README.md", "input.json", "map.lmap", "ortho.npz", "pano"]
     readme = (d / "README.md").read_text()
@@ -41,6 +40,6 @@ def test_example_files_and_readme_commands_work_as_written(tmp_path):
 
 def test_example_refuses_a_folder_that_is_not_empty(tmp_path):
     (tmp_path / "x").write_text("mine")
-    p = python_m(["Localizer.example", str(tmp_path)])  # the real process is run by the test above
+    p = python_m(["Localizer.example", str(tmp_path)])
     assert p.returncode == 2 and p.stderr.startswith("error: ") and "not empty" in p.stderr
     assert [x.name for x in tmp_path.iterdir()] == ["x"]
