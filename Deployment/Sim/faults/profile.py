@@ -140,6 +140,9 @@ class ProfileRecorder:
         self.delivered = {"up": 0, "down": 0}
         self.t_last = 0.0
         self.timer = None
+        # A file's site depends on its name only: looked up once per name, not at each of the
+        # ~700 samples of an activity.
+        self._site_of: dict[tuple[str, str], Site | None] = {}
 
     def step(self, step, index: int | None = None) -> None:
         """The activity's on_step hook: the first call starts the recording."""
@@ -165,12 +168,17 @@ class ProfileRecorder:
     def sample(self) -> None:
         t = self._now_s()
         seen = {}
+        site_of = self._site_of
         for deployment in ("Rce", "Hbs"):
-            root = self.system.storage_root / deployment
+            root = os.path.join(self.system.storage_root, deployment)
             for name, size in _files(root):
-                site = storage_site(deployment, name)
+                key = (deployment, name)
+                try:
+                    site = site_of[key]
+                except KeyError:
+                    site = site_of[key] = storage_site(deployment, name)
                 if site is not None:
-                    seen[(deployment, name)] = (site.name, size)
+                    seen[key] = (site.name, size)
         for key, span in list(self.open.items()):
             if key not in seen or seen[key][1] != span.size:
                 span.t1 = t
@@ -202,17 +210,26 @@ class ProfileRecorder:
         return Profile(t, steps, spans, self.line)
 
 
-def _files(root: Path):
-    """(storage name, size) of every regular file under a storage root."""
-    for dirpath, dirnames, filenames in os.walk(root):
-        dirnames.sort()
-        rel_dir = os.path.relpath(dirpath, root)
-        for name in filenames:
-            path = os.path.join(dirpath, name)
-            try:
-                info = os.lstat(path)
-            except FileNotFoundError:
-                continue
-            if not os.path.islink(path) and info.st_size >= 0:
-                rel = name if rel_dir == "." else f"{rel_dir}/{name}".replace(os.sep, "/")
-                yield rel, info.st_size
+def _files(root) -> list[tuple[str, int]]:
+    """(storage name, size) of every file under a storage root that is neither a folder nor a
+    symbolic link (a folder's symbolic link is not followed), in no particular order. One
+    scandir per folder and one lstat per file: sampled ~700 times an activity, this walk is
+    most of a profile's cost."""
+    out = []
+    folders = [(os.fspath(root), "")]
+    while folders:
+        folder, prefix = folders.pop()
+        try:
+            entries = os.scandir(folder)
+        except OSError:                  # absent, or removed while the walk went on
+            continue
+        with entries:
+            for entry in entries:
+                try:
+                    if entry.is_dir(follow_symlinks=False):
+                        folders.append((entry.path, f"{prefix}{entry.name}/"))
+                    elif not entry.is_symlink():
+                        out.append((prefix + entry.name, entry.stat(follow_symlinks=False).st_size))
+                except FileNotFoundError:
+                    continue
+    return out
