@@ -24,6 +24,13 @@ from typing import Callable, Iterable
 from Ground.progress import Progress
 
 
+# The LocalCluster's worker processes are forked from a forkserver that has imported Dask once,
+# instead of each spawned interpreter importing it again (about 1 s of CPU per worker); the
+# forkserver stays up for the process's later campaigns. Each worker is still a fresh process
+# (the trial function's modules imported in it), given the caller's sys.path and folder.
+WORKER_START = {"distributed.worker.multiprocessing-method": "forkserver"}
+
+
 class CampaignError(Exception):
     """A campaign cannot run: bad results file, unreachable scheduler, duplicate trial keys."""
 
@@ -95,7 +102,9 @@ def _client(scheduler: str | None, workers: int):
         except (OSError, TimeoutError) as error:
             raise CampaignError(f"cannot reach the Dask scheduler {scheduler}: {error}") from None
     import warnings
-    with warnings.catch_warnings():
+
+    import dask
+    with warnings.catch_warnings(), dask.config.set(WORKER_START):
         # No dashboard; the scheduler's health endpoint (loopback) takes another port when
         # 8787 is taken, e.g. by a second campaign, and says so: nothing to tell the user.
         warnings.filterwarnings("ignore", message="Port 8787 is already in use")
