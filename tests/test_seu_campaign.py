@@ -52,22 +52,38 @@ def test_the_fault_free_activity_applies_a_position_within_its_uncertainty(profi
         prof.steps_named("Hbs.locLauncher.LOC_RUN")[0].start_s == pytest.approx(32.25, abs=0.3)
 
 
-@pytest.mark.parametrize("site", ["hbs.input", "rce.images", "rce.seed", "line"])
-def test_forked_and_deferred_trials_equal_trials_run_from_the_start(workspace, profile, site,
-                                                                     tmp_path):
+FORK_SITES = ["hbs.input", "rce.images", "rce.seed", "line"]
+
+
+@pytest.fixture(scope="module")
+def forked_and_exact(workspace, profile, tmp_path_factory):
+    """The same trials twice, one per site of FORK_SITES (each the trial a one-site campaign of
+    seed 11 makes first): forked at their checkpoint with deferred storage faults, in one batch,
+    and run from the start with every fault at its own time, in another. Read only."""
     prof = profile[0]
     scene = workspace.scene()
-    # The same trials twice: forked at their checkpoint with deferred storage faults, and run
-    # from the start with every fault at its own time.
-    forked = seu.make_trials(prof, scene, 1, 1000, 11, [site], deferred=True)
-    exact = seu.make_trials(prof, scene, 1, 1000, 11, [site], deferred=False)
-    assert forked[0]["checkpoint"] > 0
-    a = seu.run_batch({"key": "f", "work": str(workspace.folder), "scratch": str(tmp_path),
+    forked, exact = [], []
+    for j, site in enumerate(FORK_SITES):
+        for trials, deferred in ((forked, True), (exact, False)):
+            trial = seu.make_trials(prof, scene, 1, 1000, 11, [site], deferred=deferred)[0]
+            trials.append({**trial, "index": j})
+    scratch = tmp_path_factory.mktemp("seu-fork")
+    a = seu.run_batch({"key": "f", "work": str(workspace.folder), "scratch": str(scratch),
                        "mode": "fork", "trials": forked})
-    b = seu.run_batch({"key": "s", "work": str(workspace.folder), "scratch": str(tmp_path),
+    b = seu.run_batch({"key": "s", "work": str(workspace.folder), "scratch": str(scratch),
                        "mode": "from_start", "trials": exact})
+    return forked, a, b
+
+
+@pytest.mark.parametrize("site", FORK_SITES)
+def test_forked_and_deferred_trials_equal_trials_run_from_the_start(forked_and_exact, site):
+    forked, a, b = forked_and_exact
+    j = FORK_SITES.index(site)
+    assert forked[j]["checkpoint"] > 0
     assert a["mode"] == "fork" and b["mode"] == "from_start"
-    x, y = a["trials"][0], b["trials"][0]
+    # A forked batch lists its trials in the order of their checkpoints: found by index.
+    (x,), (y,) = ([t for t in batch["trials"] if t["index"] == j] for batch in (a, b))
+    assert x["site"] == y["site"] == site
     assert (x["outcome"], x["reason"]) == (y["outcome"], y["reason"])
     for key in ("applied", "applied_md5", "error_m", "warning_counts", "next_use", "missed", "landed"):
         assert x["evidence"].get(key) == y["evidence"].get(key), key
@@ -150,24 +166,25 @@ def test_the_flight_estimate_bounds_what_zero_wrong_positions_allow():
 def test_the_quick_campaign_runs_on_a_local_cluster_and_writes_its_table(workspace, tmp_path, capsys):
     out = tmp_path / "seu.json"
     markdown = tmp_path / "seu.md"
-    status = main(["seu", "--trials", "50", "--batch", "25", "--work", str(workspace.folder),
+    # Two trials a site, in two batches: every site's row, both batches' results combined.
+    status = main(["seu", "--trials", "40", "--batch", "20", "--work", str(workspace.folder),
                    "--json", str(out), "--markdown", str(markdown), "--no-progress"])
     printed = capsys.readouterr().out
     table = json.loads(out.read_text())
     assert status == 0, printed
-    assert table["trials"] == 50 and table["wrong_positions_applied"] == 0 and table["anomalies"] == 0
+    assert table["trials"] == 40 and table["wrong_positions_applied"] == 0 and table["anomalies"] == 0
     assert len(table["sites"]) == 20
     totals = table["totals"]
-    assert sum(totals[o] for o in seu.OUTCOMES) == 50
-    assert totals["injected"] >= 50 and totals["failed_safely"] > 0 and totals["repaired"] > 0
+    assert sum(totals[o] for o in seu.OUTCOMES) == 40
+    assert totals["injected"] >= 40 and totals["failed_safely"] > 0 and totals["repaired"] > 0
     for name, row in table["sites"].items():
         assert row["trials"] >= 2 and sum(row[o] for o in seu.OUTCOMES) == row["trials"], name
     assert table["flight"]["wrong_per_year_point"] == 0
     assert "wrong positions applied: 0" in printed
     rows = markdown.read_text().splitlines()
-    assert len(rows) == 2 + 20 + 1 and rows[-1].startswith("| **total** | | **50** |")
+    assert len(rows) == 2 + 20 + 1 and rows[-1].startswith("| **total** | | **40** |")
     # Resumed: a second call finds every trial in the results file.
-    assert main(["seu", "--trials", "50", "--batch", "25", "--work", str(workspace.folder),
+    assert main(["seu", "--trials", "40", "--batch", "20", "--work", str(workspace.folder),
                  "--no-progress"]) == 0
     assert "(0 batches run now)" in capsys.readouterr().out
 
