@@ -183,10 +183,15 @@ def test_the_quick_campaign_runs_on_a_local_cluster_and_writes_its_table(workspa
     assert "wrong positions applied: 0" in printed
     rows = markdown.read_text().splitlines()
     assert len(rows) == 2 + 20 + 1 and rows[-1].startswith("| **total** | | **40** |")
-    # Resumed: a second call finds every trial in the results file.
+    # Resumed: a second call finds every trial in the results file, and the profile they were
+    # drawn from beside it; the same table again.
+    again = tmp_path / "again.json"
     assert main(["seu", "--trials", "40", "--batch", "20", "--work", str(workspace.folder),
-                 "--no-progress"]) == 0
+                 "--json", str(again), "--no-progress"]) == 0
     assert "(0 batches run now)" in capsys.readouterr().out
+    resumed = json.loads(again.read_text())
+    assert (resumed["sites"], resumed["totals"], resumed["flight"], resumed["profile"]) == \
+        (table["sites"], table["totals"], table["flight"], table["profile"])
 
 
 @pytest.mark.parametrize("argv,message", [

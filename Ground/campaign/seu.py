@@ -544,6 +544,30 @@ def profile_activity(ws: Workspace, scratch: Path):
         shutil.rmtree(folder, ignore_errors=True)
 
 
+def profile_path(results: Path) -> Path:
+    return results.with_name(results.name + ".profile.json")
+
+
+def campaign_profile(ws: Workspace, scratch: Path, results: Path):
+    """The exposure profile a campaign's trials are drawn from, kept beside its results file:
+    a resumed or extended campaign draws its new trials from the profile its first ones came
+    from (not from a profile of code changed since), and a resume with nothing left to run
+    runs no activity. A new results file (none there yet) gets a profile made anew."""
+    from Deployment.Sim.faults.profile import Profile
+    path = profile_path(results)
+    if results.is_file():
+        try:
+            return Profile.from_json(json.loads(path.read_text()))
+        except (OSError, ValueError, KeyError, TypeError):
+            pass                         # none kept (or unreadable): made again below
+    profile = profile_activity(ws, scratch)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(profile.to_json()))
+    os.replace(tmp, path)
+    return profile
+
+
 # ------------------------------------------------------------------------------------ CLI
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--trials", type=int, required=True, help="number of trials (>= 1)")
@@ -560,7 +584,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sites", help="comma-separated fault sites (default: all)")
     parser.add_argument("--work", type=Path, default=Path("bench-results/seu"),
                         help="campaign folder: scene, memo, results (default bench-results/seu)")
-    parser.add_argument("--results", type=Path, help="JSON-lines results file (resumed); default "
+    parser.add_argument("--results", type=Path, help="JSON-lines results file (resumed; the exposure profile "
+                        "its trials come from kept beside it, <results>.profile.json); default "
                         "<work>/trials-s<seed>-k<scale>[-<sites>].jsonl")
     parser.add_argument("--from-start", action="store_true",
                         help="run every trial from the start (no forked checkpoints)")
@@ -595,14 +620,14 @@ def run(args) -> int:
     scratch = scratch_root()
     ws.scene()
     started = time.monotonic()
-    profile = profile_activity(ws, scratch)
     sites = args.sites.split(",") if args.sites else None
-    trials = make_trials(profile, ws.scene(), args.trials, args.rate_scale, args.seed, sites,
-                         deferred=not args.from_start)
     # Trial i is the same in every campaign of this seed, scale and sites: a batch's key names
     # its trials, so a campaign can be extended (10,000 after 2,000) and resumed.
     tag = f"s{args.seed}-k{args.rate_scale:g}" + (f"-{args.sites}" if sites else "")
     results = args.results or ws.folder / f"trials-{tag}.jsonl"
+    profile = campaign_profile(ws, scratch, results)
+    trials = make_trials(profile, ws.scene(), args.trials, args.rate_scale, args.seed, sites,
+                         deferred=not args.from_start)
     mode = "from_start" if args.from_start else "fork"
     batches = [Trial(f"{tag}-{mode}-{i:06d}-{min(i + args.batch, len(trials)):06d}", {
         "key": f"{i:06d}", "work": str(ws.folder.resolve()), "scratch": str(scratch),
