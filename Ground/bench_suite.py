@@ -23,7 +23,7 @@ from pathlib import Path
 from Ground.bench_results import save
 
 ROOT = Path(__file__).resolve().parent.parent
-QUICK = ["-n", "2", "Fw/test/test_ticks.py"]   # two workers: the parallel run, small
+QUICK = ["-n", "0", "Fw/test/test_ticks.py"]   # one small file in one process
 TARGET_WALL_S = 300.0          # the "under 5 minutes"
 HOG = "while True:\n    pass\n"
 

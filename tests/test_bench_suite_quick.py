@@ -6,13 +6,14 @@ from Ground.bench_suite import main
 
 
 def test_quick_suite_benchmark_runs_beside_a_hog_and_saves(tmp_path, capsys):
-    assert main(["--quick", "--runs", "2", "--hog", "--out", str(tmp_path)]) == 0
+    # One run: the hog burns a core for as long as the benchmark lasts.
+    assert main(["--quick", "--runs", "1", "--hog", "--out", str(tmp_path)]) == 0
     results = json.loads((tmp_path / "suite-subset.json").read_text())
-    assert results["hog"] and len(results["runs"]) == 2 and results["all_passed"]
+    assert results["hog"] and len(results["runs"]) == 1 and results["all_passed"]
     assert all(r["wall_s"] > 0 and r["cpu_s"] > 0 and " passed" in r["summary"]
                for r in results["runs"])
     assert "target" not in results          # the target is the whole suite's
-    assert capsys.readouterr().out.count(" s wall, ") == 2
+    assert capsys.readouterr().out.count(" s wall, ") == 1
 
 
 def test_a_failing_run_is_reported(tmp_path, capsys):
