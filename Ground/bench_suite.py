@@ -38,11 +38,15 @@ def run_once(pytest_args: list[str]) -> dict:
     result = subprocess.run([sys.executable, "-m", "pytest", "-q", *pytest_args], cwd=ROOT,
                             capture_output=True, text=True)
     wall = time.perf_counter() - start
-    summary = next((line for line in reversed(result.stdout.splitlines())
+    lines = result.stdout.splitlines()
+    summary = next((line for line in reversed(lines)
                     if re.search(r"\d+ (passed|failed|error)", line)), "")
+    # pytest's short summary: what failed, and why, in a line each.
+    failures = [line for line in lines if line.startswith(("FAILED ", "ERROR "))]
     return {"wall_s": round(wall, 1), "cpu_s": round(_children_cpu() - cpu0, 1),
             "exit_code": result.returncode, "passed": result.returncode == 0,
-            "summary": summary.strip("= "), "load_average_after": os.getloadavg()}
+            "summary": summary.strip("= "), "failures": failures,
+            "load_average_after": os.getloadavg()}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -67,6 +71,8 @@ def main(argv: list[str] | None = None) -> int:
             runs.append(run)
             print(f"run {i + 1}: {run['wall_s']:.1f} s wall, {run['cpu_s']:.1f} s CPU, "
                   f"{'passed' if run['passed'] else 'FAILED'} ({run['summary']})", flush=True)
+            for line in run["failures"]:
+                print("  " + line[:300], flush=True)
     finally:
         if hog is not None:
             hog.kill()

@@ -19,5 +19,5 @@ def test_quick_suite_benchmark_runs_beside_a_hog_and_saves(tmp_path, capsys):
 def test_a_failing_run_is_reported(tmp_path, capsys):
     assert main(["--runs", "1", "--out", str(tmp_path), "--", "-n", "0", "no/such/tests"]) == 1
     run = json.loads((tmp_path / "suite-subset.json").read_text())["runs"][0]
-    assert not run["passed"] and run["exit_code"] != 0
+    assert not run["passed"] and run["exit_code"] != 0 and run["failures"] == []   # nothing ran
     assert "FAILED" in capsys.readouterr().out
