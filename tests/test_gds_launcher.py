@@ -93,7 +93,8 @@ def no_op_shown_whole(shown: list[str], deployment: str) -> bool:
 
 
 def test_printed_fprime_cli_commands_work_as_printed_and_events_miss_nothing(tmp_path):
-    launcher, lines = launch(tmp_path, "Sim", "--duration", "300")
+    # Guards, not paces: beside a busy core each fprime-cli process takes seconds to start.
+    launcher, lines = launch(tmp_path, "Sim", "--duration", "900")
     try:
         report = "".join(lines)
         assert "GDS running on 127.0.0.1:" in report, report + launcher.stderr.read()
@@ -107,7 +108,7 @@ def test_printed_fprime_cli_commands_work_as_printed_and_events_miss_nothing(tmp
         try:
             # Each NO_OP's three events, in order, including the OpCodeCompleted that shares
             # its command's instant: fprime-cli shows only events later than the last shown.
-            deadline = time.monotonic() + 120
+            deadline = time.monotonic() + 300
             while time.monotonic() < deadline:
                 for name in ("send Rce.cmdDisp.CMD_NO_OP", "send Hbs.cmdDisp.CMD_NO_OP"):
                     sent = pasted(commands[name], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
@@ -128,7 +129,7 @@ def test_printed_fprime_cli_commands_work_as_printed_and_events_miss_nothing(tmp
             channels = pasted(commands["watch the telemetry"], stdout=out,
                               stderr=subprocess.STDOUT, start_new_session=True)
         try:
-            assert wait_for_text(channels_out, ["Rce."], 60), channels_out.read_text()
+            assert wait_for_text(channels_out, ["Rce."], 180), channels_out.read_text()
         finally:
             os.killpg(channels.pid, signal.SIGINT)
             channels.wait(120)

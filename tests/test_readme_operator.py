@@ -45,7 +45,7 @@ def test_readme_operator_walkthrough_works_as_written(tmp_path):
     # (107 bytes): a parallel worker's tmp_path (.../popen-gw2/test_readme_operator_walkthrou0/)
     # is too deep for it.
     logs = Path(tempfile.mkdtemp(prefix="readme-gds-"))
-    launcher, lines = launch(logs, "Sim", "--duration", "300")
+    launcher, lines = launch(logs, "Sim", "--duration", "900")
     followers = []
     try:
         report = "".join(lines)
@@ -65,16 +65,16 @@ def test_readme_operator_walkthrough_works_as_written(tmp_path):
                 with open(outputs[follower], "w") as out:
                     followers.append(run(line, stdout=out, stderr=subprocess.STDOUT,
                                          start_new_session=True))
-                time.sleep(15)  # subscribed before the commands that follow (5 s was short at load 3)
+                time.sleep(30)  # subscribed before the commands that follow (15 s was short beside a busy core)
                 continue
             done = run(line, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             out = done.communicate(timeout=180)[0]
             assert done.returncode == 0, f"{line}\n{out}"
         events = outputs["events $GDS"]
         assert wait_for_text(events, ["Rce.cmdDisp.NoOpReceived",
-                                      "Hbs.cmdDisp.NoOpStringReceived", "hello HBS"], 60), \
+                                      "Hbs.cmdDisp.NoOpStringReceived", "hello HBS"], 180), \
             events.read_text()
-        assert wait_for_text(outputs["channels $GDS"], ["Rce."], 60)
+        assert wait_for_text(outputs["channels $GDS"], ["Rce."], 180)
         for line in sequence:
             done = run(line, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             out = done.communicate(timeout=180)[0]
@@ -82,7 +82,7 @@ def test_readme_operator_walkthrough_works_as_written(tmp_path):
         assert (Path(folder) / "storage" / "Rce" / "seq" / "checkout.bin").exists()
         # CS_RUN ... BLOCK completes when the sequence has ended.
         assert wait_for_text(events, ["Rce.cmdSeq.CS_SequenceComplete",
-                                      "Hbs.cmdDisp.NoOpStringReceived (", "string=checkout"], 120), \
+                                      "Hbs.cmdDisp.NoOpStringReceived (", "string=checkout"], 300), \
             events.read_text()
         shown = events.read_text().splitlines()
         complete = next(i for i, line in enumerate(shown) if "CS_SequenceComplete" in line)
