@@ -6,11 +6,6 @@ import pytest
 # (a full benchmark is a command of its own, never a test).
 BENCH_FILES = ("test_bench",)
 
-# Tests that wait on a live GDS in wall-clock time (its start, the paced deployments, the web UI):
-# collected first, so that the parallel workers (pytest-xdist, pyproject's addopts) start them early
-# and their waits overlap the CPU-bound tests instead of ending the run.
-LIVE_GDS = ("tests/integration/", "tests/test_checkout_live.py", "tests/test_gds_",
-            "tests/test_readme_operator.py")
 # The integration tests share one GDS session (a session fixture): one worker runs them all.
 ONE_GDS_SESSION = "tests/integration/"
 
@@ -31,7 +26,6 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.path.name.startswith(BENCH_FILES):
             item.add_marker(pytest.mark.bench)
-    items.sort(key=lambda item: not item.nodeid.startswith(LIVE_GDS))   # stable: order kept within
 
 
 @pytest.hookimpl(optionalhook=True)

@@ -21,14 +21,11 @@ DATA_FIELD = 1024 - 6 - 2
 
 @pytest.fixture
 def no_gds_warnings(capsys, caplog):
-    """The GDS reports CRC, loss and sequence trouble on stderr or its logger: demand silence.
-    Only the GDS's own records count: a parallel worker's process may still hold another test
-    file's background threads (a Dask cluster closing under load logs its own warnings)."""
+    """The GDS reports CRC, loss and sequence trouble on stderr or its logger: demand silence."""
     caplog.set_level(logging.WARNING)
     yield
     assert "[WARNING]" not in capsys.readouterr().err
-    assert [r for r in caplog.records if r.levelno >= logging.WARNING
-            and "fprime_gds" in r.pathname.split("site-packages", 1)[-1]] == []
+    assert [r for r in caplog.records if r.levelno >= logging.WARNING] == []
 
 
 def tlm(n: int, size: int, descriptor: int = 1) -> bytes:
