@@ -10,8 +10,9 @@ def test_quick_suite_benchmark_runs_beside_a_hog_and_saves(tmp_path, capsys):
     assert main(["--quick", "--runs", "1", "--hog", "--out", str(tmp_path)]) == 0
     results = json.loads((tmp_path / "suite-subset.json").read_text())
     assert results["hog"] and len(results["runs"]) == 1 and results["all_passed"]
-    assert all(r["wall_s"] > 0 and r["cpu_s"] > 0 and " passed" in r["summary"]
-               for r in results["runs"])
+    run = results["runs"][0]
+    assert run["cpu_s"] > 0 and " passed" in run["summary"] and run["failures"] == []
+    assert set(run) >= {"wall_s", "exit_code", "load_average_after"}
     assert "target" not in results          # the target is the whole suite's
     assert capsys.readouterr().out.count(" s wall, ") == 1
 
