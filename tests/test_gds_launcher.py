@@ -80,6 +80,40 @@ def wait_for_text(path: Path, texts: list[str], timeout: float) -> bool:
     return False
 
 
+def _group_socket_inodes(pgid: int) -> set[str]:
+    """The socket inodes every process of a process group holds open."""
+    inodes = set()
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            if os.getpgid(int(pid)) != pgid:
+                continue
+            for fd in os.listdir(f"/proc/{pid}/fd"):
+                target = os.readlink(f"/proc/{pid}/fd/{fd}")
+                if target.startswith("socket:["):
+                    inodes.add(target[8:-1])
+        except (ProcessLookupError, FileNotFoundError, PermissionError):
+            continue
+    return inodes
+
+
+def wait_subscribed(follower: subprocess.Popen, socket_path: str, timeout: float) -> bool:
+    """True once a follower started in its own session (an fprime-cli events or channels) is
+    connected to the session's ZeroMQ publisher at ``socket_path``: fprime-cli registers its
+    histories right after it connects, and what the GDS publishes before that, it never sees.
+    Waiting for the connection (seen by ``ss``: the publisher's accepted socket, its peer one
+    of the follower's) is what a fixed sleep guessed at, beside a busy core too."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and follower.poll() is None:
+        listing = subprocess.run(["ss", "-x", "-H", "state", "established", "src", socket_path],
+                                 capture_output=True, text=True).stdout
+        peers = {fields[-1] for fields in (line.split() for line in listing.splitlines()) if fields}
+        if peers & _group_socket_inodes(follower.pid):
+            time.sleep(2)  # its subscription and its histories' registration follow at once
+            return True
+        time.sleep(0.5)
+    return False
+
+
 def no_op_shown_whole(shown: list[str], deployment: str) -> bool:
     """True if fprime-cli printed a NO_OP's dispatch, handling and completion one after another
     (what it printed before it had subscribed may lack the first)."""
@@ -105,7 +139,9 @@ def test_printed_fprime_cli_commands_work_as_printed_and_events_miss_nothing(tmp
         with open(events_out, "w") as out:
             events = pasted(commands["watch the events (Ctrl-C ends it)"], stdout=out,
                             stderr=subprocess.STDOUT, start_new_session=True)
+        publisher = commands["watch the events (Ctrl-C ends it)"].split("ipc://")[-1].split()[0]
         try:
+            assert wait_subscribed(events, publisher, 300), events_out.read_text()
             # Each NO_OP's three events, in order, including the OpCodeCompleted that shares
             # its command's instant: fprime-cli shows only events later than the last shown.
             deadline = time.monotonic() + 300

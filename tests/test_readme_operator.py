@@ -10,10 +10,9 @@ import signal
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
-from tests.test_gds_launcher import launch, no_venv_env, stop, wait_for_text
+from tests.test_gds_launcher import launch, no_venv_env, stop, wait_for_text, wait_subscribed
 
 ROOT = Path(__file__).resolve().parent.parent
 FOLLOWERS = ("events $GDS", "channels $GDS")   # commands that run until Ctrl-C
@@ -65,7 +64,8 @@ def test_readme_operator_walkthrough_works_as_written(tmp_path):
                 with open(outputs[follower], "w") as out:
                     followers.append(run(line, stdout=out, stderr=subprocess.STDOUT,
                                          start_new_session=True))
-                time.sleep(30)  # subscribed before the commands that follow (15 s was short beside a busy core)
+                assert wait_subscribed(followers[-1], f"{folder}/zmq-out", 300), \
+                    outputs[follower].read_text()  # before the commands that follow
                 continue
             done = run(line, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             out = done.communicate(timeout=180)[0]
