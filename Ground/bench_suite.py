@@ -7,7 +7,8 @@ optionally with a CPU-bound process busy beside it, and each run's wall time, CP
 the issue's target asks ("passes with the machine's other core busy"). Each run is
 `python -m pytest -q` in the project's folder (pyproject's options apply: the parallel workers);
 arguments after `--` replace its paths and options (`--quick` runs one small test file, to check
-the benchmark itself). The figures are printed and saved as `bench-results/suite.json`.
+the benchmark itself). The figures are printed and saved as `bench-results/suite.json`, each run's
+whole output as `bench-results/suite-run<N>.log`.
 """
 from __future__ import annotations
 
@@ -33,11 +34,14 @@ def _children_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def run_once(pytest_args: list[str]) -> dict:
+def run_once(pytest_args: list[str], log: Path) -> dict:
+    """One run of the test command; its whole output goes to ``log`` (what a failure says)."""
     cpu0, start = _children_cpu(), time.perf_counter()
     result = subprocess.run([sys.executable, "-m", "pytest", "-q", *pytest_args], cwd=ROOT,
                             capture_output=True, text=True)
     wall = time.perf_counter() - start
+    log.parent.mkdir(parents=True, exist_ok=True)
+    log.write_text(result.stdout + result.stderr)
     lines = result.stdout.splitlines()
     summary = next((line for line in reversed(lines)
                     if re.search(r"\d+ (passed|failed|error)", line)), "")
@@ -45,7 +49,7 @@ def run_once(pytest_args: list[str]) -> dict:
     failures = [line for line in lines if line.startswith(("FAILED ", "ERROR "))]
     return {"wall_s": round(wall, 1), "cpu_s": round(_children_cpu() - cpu0, 1),
             "exit_code": result.returncode, "passed": result.returncode == 0,
-            "summary": summary.strip("= "), "failures": failures,
+            "summary": summary.strip("= "), "failures": failures, "log": str(log),
             "load_average_after": os.getloadavg()}
 
 
@@ -67,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     runs = []
     try:
         for i in range(args.runs):
-            run = run_once(pytest_args)
+            run = run_once(pytest_args, args.out / f"suite-run{i + 1}.log")
             runs.append(run)
             print(f"run {i + 1}: {run['wall_s']:.1f} s wall, {run['cpu_s']:.1f} s CPU, "
                   f"{'passed' if run['passed'] else 'FAILED'} ({run['summary']})", flush=True)

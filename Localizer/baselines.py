@@ -48,14 +48,14 @@ def mi_cost_surface(t: np.ndarray, tv: np.ndarray, m: np.ndarray, mv: np.ndarray
     """
     qt, qm = _quantise(t, tv, bins), _quantise(m, mv, bins)
     corr = Correlator(t.shape, m.shape, exact_bound=float(tv.sum()))
-    ft = np.conjugate(corr.spectra(np.stack([qt == a for a in range(bins)])))
+    ft = corr.spectra(np.stack([qt == a for a in range(bins)]))
     fm = corr.spectra(np.stack([qm == b for b in range(bins)]))
     out = corr.out_shape
     sum_nlogn = np.zeros(out)
     n_b = np.zeros((bins,) + out)
     n_total = np.zeros(out)
     for a in range(bins):
-        n_ab = np.maximum(np.rint(corr.inverse(ft[a][None] * fm)), 0.0)  # (bins, out)
+        n_ab = np.maximum(np.rint(corr.inverse(np.stack([corr.cross(ft[a], f) for f in fm]))), 0.0)  # (bins, out)
         n_a = n_ab.sum(axis=0)
         sum_nlogn += (n_ab * np.log(np.maximum(n_ab, 1.0))).sum(axis=0)
         sum_nlogn -= n_a * np.log(np.maximum(n_a, 1.0))

@@ -1,6 +1,6 @@
 """Benchmark of the localizer; the realistic benchmark is the default and the one the figures report.
 
-    python -m Localizer.bench [--quick] [--split evaluation|calibration] [--per-kind 53] [--jobs 2]
+    python -m Localizer.bench [--quick] [--split evaluation-2|evaluation|calibration] [--per-kind 53] [--jobs 2]
                               [--scheduler ADDRESS] [--resume] [--out DIR]
     python -m Localizer.bench --summarise [--out DIR]                  the tables of the records already run
     python -m Localizer.bench --legacy [--quick] [--per-kind 66] ...   the original benchmark (regression check)
@@ -10,8 +10,9 @@ Realistic cases (``Localizer.synthetic.realistic``: a correlated, artefacted and
 registration error, an orbital image with its own photometric function, surface change, attitude and
 calibration errors, a rover DEM as noisy as the stereo pipeline's, low-texture and repetitive terrain, priors
 up to 0.95 R and 15 % of the cases with the truth outside the disc) in two sun sets (nominal: azimuth
-change <= 30 deg; hard: up to 180 deg) and two disjoint splits: ``calibration`` (what the matcher's
-constants were fitted on) and ``evaluation`` (what is reported). Census, NCC and the DEM-only match run on
+change <= 30 deg; hard: up to 180 deg) and disjoint splits: ``calibration`` (what the matcher's
+constants were fitted on), ``evaluation-2`` (what is reported) and ``evaluation`` (what was reported before
+DEM_LIFT_CONTRAST_MIN was added for a failure seen there). Census, NCC and the DEM-only match run on
 every case; the issue-17 targets are checked on census. Then the timing of each method in a fresh
 single-threaded process, and figures. Each case's records are appended to ``records.jsonl`` as they finish
 (``--resume`` skips the ones already there); ``bench.json`` holds the summary.
@@ -92,12 +93,14 @@ def _key(rec: dict[str, Any]) -> tuple[str, str, str, int]:
 
 
 def run_cases(cases: list[tuple[str, str, str, int]], radius: float, methods: tuple[str, ...], jobs: int,
-              scheduler: str | None, sink: Any, cache_dir: str | None = None, options: dict | None = None) -> None:
+              scheduler: str | None, sink: Any, cache_dir: str | None = None, options: dict | None = None,
+              task: Any = None) -> None:
     """Run the cases serially, or as Dask tasks (a LocalCluster on loopback, or ``scheduler``); ``sink``
-    gets each case's records as they finish."""
+    gets each case's records as they finish. ``task`` (``run_realistic_case``) runs one case."""
+    task = task or run_realistic_case
     if jobs <= 1 and scheduler is None:
         for c in cases:
-            sink(run_realistic_case(*c, radius, methods, cache_dir, options))
+            sink(task(*c, radius, methods, cache_dir, options))
         return
     import logging
 
@@ -110,7 +113,7 @@ def run_cases(cases: list[tuple[str, str, str, int]], radius: float, methods: tu
                                dashboard_address=None, silence_logs=logging.ERROR)
     try:
         with Client(cluster if cluster is not None else scheduler) as client:
-            futures = [client.submit(run_realistic_case, *c, radius, methods, cache_dir, options, pure=False)
+            futures = [client.submit(task, *c, radius, methods, cache_dir, options, pure=False)
                        for c in cases]
             for fut in as_completed(futures):
                 sink(fut.result())
@@ -232,7 +235,9 @@ def _parser():
     p.add_argument("--resume", action="store_true", help="keep the records already in OUT/records.jsonl")
     p.add_argument("--summarise", action="store_true",
                    help="run nothing: summarise the records already in OUT/records.jsonl (of --split)")
-    p.add_argument("--split", choices=("evaluation", "calibration"), default="evaluation")
+    from .synthetic.realistic import SPLITS
+    p.add_argument("--split", choices=tuple(SPLITS), default="evaluation-2",
+                   help="evaluation-2 (reported), evaluation (the one before), calibration")
     p.add_argument("--per-kind", type=int, default=None,
                    help=f"cases per terrain kind and sun set ({DEFAULT_PER_KIND}; legacy 66)")
     p.add_argument("--kinds", default=None, help="terrain kinds, comma-separated (all)")

@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import dataclasses
 
+import cv2
 import numpy as np
-from scipy import ndimage
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,7 +71,7 @@ def assess(surface: np.ndarray, i: int, j: int, res_m: float,
         depth_q = float(np.clip((depth_z - model.depth_z0) / (model.depth_z1 - model.depth_z0), 0.0, 1.0))
         quality = min(quality, max(depth_q, depth_floor))
     basin = finite & (surface <= s0 + model.width_level * spread)
-    labels, _ = ndimage.label(basin)
+    _, labels = cv2.connectedComponents(basin.astype(np.uint8), connectivity=4)  # as ndimage.label's default
     width_m = float(np.sqrt(np.count_nonzero(labels == labels[i, j]) / np.pi) * res_m)
     uncertainty = model.floor_m + model.width_gain * width_m
     ambiguous = quality < model.ambiguity_threshold

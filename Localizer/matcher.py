@@ -51,6 +51,11 @@ RELIGHT_ABOVE_DEG = 30.0
 # original benchmark's calibration seeds (Localizer/README.md).
 DEM_CONTRAST_MIN = 0.5
 DEM_CONTRAST_FULL = 0.7
+# The DEM term may also lift an answer's quality (a floor under its depth term, and past the sun cap below),
+# but only from a higher contrast, DEM_LIFT_CONTRAST_MIN, rising to full at DEM_CONTRAST_FULL: a barely
+# informative DEM term that agrees with a sun-biased appearance match must not make the answer look safe.
+# Fitted on the calibration split (Localizer/README.md, "How the constants were chosen").
+DEM_LIFT_CONTRAST_MIN = 0.5
 
 # Sun geometry: the quality of an appearance match is capped by a trust that falls linearly from 1 at
 # SUN_TRUST_FULL_DEG of azimuth difference to 0 at MAX_SUN_DIFFERENCE_DEG, and its uncertainty grows by
@@ -70,6 +75,7 @@ _OPTION_SPEC: dict[str, tuple] = {
     "exclusion_m": (float, 0.0, 1e3), "ambiguity_threshold": (float, 0.0, 1.0), "width_level": (float, 0.0, 1.0),
     "floor_m": (float, 0.0, 1e3), "width_gain": (float, 0.0, 1e3), "depth_z0": (float, 0.0, 1e3),
     "depth_z1": (float, 0.0, 1e3), "dem_contrast_min": (float, 0.0, 1.0), "dem_contrast_full": (float, 0.0, 1.0),
+    "dem_lift_contrast_min": (float, 0.0, 1.0),
     "max_sun_difference_deg": (float, 0.0, 180.0), "sun_bias_m": (float, 0.0, 100.0),
 }
 _CONFIDENCE_KEYS = ("exclusion_m", "ambiguity_threshold", "width_level", "floor_m", "width_gain", "depth_z0",
@@ -162,6 +168,7 @@ def prepare(orbital: OrbitalMap, ortho: Orthomosaic, *, prior: tuple[float, floa
     gate_dem = method == "census" and "dem_weight" not in options
     c_min = float(options.get("dem_contrast_min", DEM_CONTRAST_MIN))
     c_full = float(options.get("dem_contrast_full", DEM_CONTRAST_FULL))
+    lift_min = float(options.get("dem_lift_contrast_min", DEM_LIFT_CONTRAST_MIN))
     max_daz = float(options.get("max_sun_difference_deg", MAX_SUN_DIFFERENCE_DEG))
     sun_bias = float(options.get("sun_bias_m", SUN_BIAS_M))
 
@@ -224,7 +231,7 @@ def prepare(orbital: OrbitalMap, ortho: Orthomosaic, *, prior: tuple[float, floa
             raise InputError("method 'dem' needs valid DEM data in both the orthomosaic and the map")
     surfaces = Surfaces(app, dem, disk, rp, res, r0, c0, ty, tx, e0, n0, k_east, prior_en, radius, daz,
                         bool(do_relight and app is not None), method)
-    return surfaces, Decision(wa, wd, gate_dem, c_min, c_full, max_daz, sun_bias, conf_model)
+    return surfaces, Decision(wa, wd, gate_dem, c_min, c_full, lift_min, max_daz, sun_bias, conf_model)
 
 
 @dataclasses.dataclass
@@ -259,6 +266,7 @@ class Decision:
     gate_dem: bool
     dem_contrast_min: float
     dem_contrast_full: float
+    dem_lift_contrast_min: float
     max_sun_difference_deg: float
     sun_bias_m: float
     confidence: confidence.ConfidenceModel
@@ -275,12 +283,16 @@ def decide(surf: Surfaces, params: Decision, t_start: float | None = None) -> Ma
     wa, wd, method, prior_en = params.wa, params.wd, surf.method, surf.prior
     dem_contrast = math.nan
     dem_trust = 0.0  # how far the DEM term alone can be trusted (0..1, from its contrast)
+    dem_lift = 0.0  # how far it may lift the answer's quality (0..1, from a higher contrast)
     if wd <= 0:
         dem = None
     if dem is not None:
         dem_contrast = _contrast(dem, disk)
         span = max(params.dem_contrast_full - params.dem_contrast_min, 1e-9)
         dem_trust = float(np.clip((dem_contrast - params.dem_contrast_min) / span, 0.0, 1.0))
+        lift_span = params.dem_contrast_full - params.dem_lift_contrast_min
+        dem_lift = (float(np.clip((dem_contrast - params.dem_lift_contrast_min) / lift_span, 0.0, 1.0))
+                    if lift_span > 1e-9 else float(dem_contrast >= params.dem_contrast_full))
         if params.gate_dem:
             wd *= dem_trust
             if wd == 0.0 and app is not None:
@@ -302,7 +314,7 @@ def decide(surf: Surfaces, params: Decision, t_start: float | None = None) -> Ma
     i, j = np.unravel_index(int(np.nanargmin(surface)), surface.shape)
     dy, dx, _ = quadratic_peak(surface, i, j)
     conf = confidence.assess(surface, i, j, res, params.confidence,
-                             depth_floor=dem_trust if dem is not None else 0.0)
+                             depth_floor=dem_lift if dem is not None else 0.0)
     quality = conf.quality
     uncertainty = conf.uncertainty_m
     if math.hypot(i - rp, j - rp) > rp - 1.5:
@@ -320,7 +332,7 @@ def decide(surf: Surfaces, params: Decision, t_start: float | None = None) -> Ma
         trust = (params.max_sun_difference_deg - daz) / max(params.max_sun_difference_deg - full, 1e-9)
         sun_trust = float(np.clip(trust, 0.0, 1.0)) if daz > full else 1.0
         # an answer that a trustworthy DEM term carries does not depend on the light
-        quality = min(quality, max(sun_trust, dem_trust if dem is not None else 0.0))
+        quality = min(quality, max(sun_trust, dem_lift if dem is not None else 0.0))
     ambiguous = conf.ambiguous or quality < params.confidence.ambiguity_threshold
     row = r0 + (i - rp) + dy + ty
     col = c0 + (j - rp) + dx + tx

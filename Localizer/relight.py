@@ -9,9 +9,9 @@ saw them.  Shading finer than the DEM (small rocks) cannot be moved.
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
 
 from .errors import InputError
+from .gridinterp import bilinear_grid
 from .model import OrbitalMap
 from .shading import shade
 
@@ -28,8 +28,7 @@ def relight_region(orbital: OrbitalMap, region: np.ndarray, valid: np.ndarray, r
     dem = np.where(orbital.dem_valid, orbital.dem, np.nan)
     fill = float(np.nanmean(dem)) if np.isfinite(dem).any() else 0.0
     dem = np.where(np.isfinite(dem), dem, fill)
-    rr, cc = np.meshgrid(rows, cols, indexing="ij")
-    z = ndimage.map_coordinates(dem, [rr, cc], order=1, mode="nearest")
+    z = bilinear_grid(dem, rows, cols, mode="nearest")
     s_map = shade(z, res, orbital.sun)
     s_rov = shade(z, res, rover_sun)
     return np.where(valid, region * s_rov / np.maximum(s_map, 0.05), 0.0)

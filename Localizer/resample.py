@@ -9,7 +9,8 @@ the grid and treats missing data as missing, never as zero.
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
+
+from .gridinterp import bilinear_grid, box_filter
 
 # Skip resampling when the largest displacement it would cause stays under
 # this fraction of a pixel: interpolation would only blur the template.
@@ -35,13 +36,12 @@ def to_map_grid(image: np.ndarray, valid: np.ndarray, src_res: float, dst_res: f
     if box >= 2:
         # Area-average before sampling so a coarser map is compared with a
         # comparably blurred template, not with aliased samples.
-        vals = ndimage.uniform_filter(vals, box, mode="constant")
-        wts = ndimage.uniform_filter(wts, box, mode="constant")
+        vals = box_filter(vals, box)
+        wts = box_filter(wts, box)
     rows = h / 2 + (np.arange(ho) + 0.5 - ho / 2) * f - 0.5
     cols = w / 2 + (np.arange(wo) + 0.5 - wo / 2) * f / k_east - 0.5
-    rr, cc = np.meshgrid(rows, cols, indexing="ij")
-    v = ndimage.map_coordinates(vals, [rr, cc], order=1, mode="constant", cval=0.0)
-    wgt = ndimage.map_coordinates(wts, [rr, cc], order=1, mode="constant", cval=0.0)
+    v = bilinear_grid(vals, rows, cols, mode="constant")
+    wgt = bilinear_grid(wts, rows, cols, mode="constant")
     ok = wgt > (0.5 if box >= 2 else 0.999)
     out = np.full(v.shape, np.nan, np.float32)
     out[ok] = (v[ok] / wgt[ok]).astype(np.float32)

@@ -21,4 +21,5 @@ def test_a_failing_run_is_reported(tmp_path, capsys):
     assert main(["--runs", "1", "--out", str(tmp_path), "--", "-n", "0", "no/such/tests"]) == 1
     run = json.loads((tmp_path / "suite-subset.json").read_text())["runs"][0]
     assert not run["passed"] and run["exit_code"] != 0 and run["failures"] == []   # nothing ran
+    assert "no/such/tests" in (tmp_path / "suite-run1.log").read_text()    # what it said is kept
     assert "FAILED" in capsys.readouterr().out
