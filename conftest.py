@@ -1,4 +1,6 @@
 """Project-wide pytest options and markers (declared here so that every test folder can read them)."""
+import signal
+
 import pytest
 
 # Benchmarks' quick modes and long localizer runs: marked `bench`, so that a developer's quick
@@ -17,6 +19,11 @@ def pytest_addoption(parser):
 
 
 def pytest_configure(config):
+    if hasattr(config, "workerinput"):
+        # A pytest-xdist worker starts with SIGINT ignored, and every program a test starts would
+        # inherit that: a follower such as `fprime-cli events` then outlives the SIGINT that
+        # ends it (Ctrl-C in a terminal). Tests start programs as a terminal would.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     config.addinivalue_line(
         "markers", "bench: a benchmark's quick mode or a long localizer run (deselect with "
                    "-m 'not bench'; the default run includes them)")

@@ -48,8 +48,12 @@ _PR_SET_PDEATHSIG = 1
 def _die_with_parent(signum: int):
     """For a child process: ask Linux to send it signum when the launcher (or test run) dies,
     so a killed launcher leaves nothing behind. The GDS gets SIGINT, on which it stops the
-    processes it launched itself (on SIGTERM it would leave them running)."""
+    processes it launched itself (on SIGTERM it would leave them running). SIGINT is handled
+    again in the child: a launcher started with it ignored (from a shell's `&`, or a pytest-xdist
+    worker) would pass that on, and a GDS that ignores SIGINT neither stops on `stop()` nor dies
+    with its parent."""
     def preexec() -> None:
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
         if _PRCTL is not None:
             _PRCTL(_PR_SET_PDEATHSIG, signum)
     return preexec

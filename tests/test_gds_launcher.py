@@ -21,11 +21,11 @@ ROOT = Path(__file__).resolve().parent.parent
 VENV_BIN = str(Path(sys.executable).parent)
 
 
-def launch(tmp_path, *args) -> tuple[subprocess.Popen, list[str]]:
+def launch(tmp_path, *args, **popen) -> tuple[subprocess.Popen, list[str]]:
     """Starts the launcher and reads its report up to "Ctrl-C to stop." (or its end)."""
     launcher = subprocess.Popen(
         [sys.executable, "-m", "Ground.gds", *args, "--logs", str(tmp_path)], cwd=ROOT,
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **popen)
     lines = []
     while not lines or "Ctrl-C to stop." not in lines[-1]:
         line = launcher.stdout.readline()
@@ -180,6 +180,38 @@ def test_printed_fprime_cli_commands_work_as_printed_and_events_miss_nothing(tmp
         assert not ports.listening(port)
     finally:
         stop(launcher)
+
+
+def ignores_sigint(pid: int) -> bool:
+    with open(f"/proc/{pid}/status") as status:
+        mask = next(line for line in status if line.startswith("SigIgn:")).split()[1]
+    return bool(int(mask, 16) & (1 << (signal.SIGINT - 1)))
+
+
+def test_a_launcher_started_with_sigint_ignored_still_stops_its_gds_on_sigint(tmp_path):
+    # As from a shell's `&`: the launcher handles SIGINT itself, and the GDS it starts does too
+    # (an inherited "ignore" would leave a GDS that neither stops nor dies with the launcher).
+    launcher, lines = launch(tmp_path, "Sim", "--duration", "600",
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    try:
+        report = "".join(lines)
+        assert "GDS running on 127.0.0.1:" in report, report + launcher.stderr.read()
+        gds = [int(pid) for pid in filter(str.isdigit, os.listdir("/proc"))
+               if _ppid(int(pid)) == launcher.pid]
+        assert gds and not any(ignores_sigint(pid) for pid in gds)
+        launcher.send_signal(signal.SIGINT)
+        assert launcher.wait(60) == 0
+        assert not any(os.path.exists(f"/proc/{pid}") and _ppid(pid) not in (None, 0) for pid in gds)
+    finally:
+        stop(launcher)
+
+
+def _ppid(pid: int) -> int | None:
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return int(stat.read().rsplit(")", 1)[1].split()[1])
+    except (FileNotFoundError, ProcessLookupError):
+        return None
 
 
 @pytest.fixture
