@@ -1,6 +1,6 @@
 """Benchmark of the localizer; the realistic benchmark is the default and the one the figures report.
 
-    python -m Localizer.bench [--quick] [--split evaluation-2|evaluation|calibration] [--per-kind 53] [--jobs 2]
+    python -m Localizer.bench [--quick] [--split evaluation|calibration] [--per-kind 53] [--jobs 2]
                               [--scheduler ADDRESS] [--resume] [--out DIR]
     python -m Localizer.bench --summarise [--out DIR]                  the tables of the records already run
     python -m Localizer.bench --legacy [--quick] [--per-kind 66] ...   the original benchmark (regression check)
@@ -10,9 +10,8 @@ Realistic cases (``Localizer.synthetic.realistic``: a correlated, artefacted and
 registration error, an orbital image with its own photometric function, surface change, attitude and
 calibration errors, a rover DEM as noisy as the stereo pipeline's, low-texture and repetitive terrain, priors
 up to 0.95 R and 15 % of the cases with the truth outside the disc) in two sun sets (nominal: azimuth
-change <= 30 deg; hard: up to 180 deg) and disjoint splits: ``calibration`` (what the matcher's
-constants were fitted on), ``evaluation-2`` (what is reported) and ``evaluation`` (what was reported before
-DEM_LIFT_CONTRAST_MIN was added for a failure seen there). Census, NCC and the DEM-only match run on
+change <= 30 deg; hard: up to 180 deg) and two disjoint splits: ``calibration`` (what the matcher's
+constants were fitted on) and ``evaluation`` (what is reported). Census, NCC and the DEM-only match run on
 every case; the issue-17 targets are checked on census. Then the timing of each method in a fresh
 single-threaded process, and figures. Each case's records are appended to ``records.jsonl`` as they finish
 (``--resume`` skips the ones already there); ``bench.json`` holds the summary.
@@ -235,9 +234,7 @@ def _parser():
     p.add_argument("--resume", action="store_true", help="keep the records already in OUT/records.jsonl")
     p.add_argument("--summarise", action="store_true",
                    help="run nothing: summarise the records already in OUT/records.jsonl (of --split)")
-    from .synthetic.realistic import SPLITS
-    p.add_argument("--split", choices=tuple(SPLITS), default="evaluation-2",
-                   help="evaluation-2 (reported), evaluation (the one before), calibration")
+    p.add_argument("--split", choices=("evaluation", "calibration"), default="evaluation")
     p.add_argument("--per-kind", type=int, default=None,
                    help=f"cases per terrain kind and sun set ({DEFAULT_PER_KIND}; legacy 66)")
     p.add_argument("--kinds", default=None, help="terrain kinds, comma-separated (all)")

@@ -1,6 +1,7 @@
 """Fits a decision constant on the realistic benchmark's calibration split, never on what is reported.
 
-    python -m Localizer.benchcalib [--per-kind 30] [--jobs 2] [--out DIR] [--cache DIR] [--resume]
+    python -m Localizer.benchcalib [--per-kind 30] [--sets nominal,hard] [--jobs 2] [--out DIR] [--cache DIR]
+                                   [--resume]
     python -m Localizer.benchcalib --quick ...        two rocky cases at 15 m (the tests' mode)
 
 For each calibration case the census cost surfaces are computed once (``matcher.prepare``) and every
@@ -81,6 +82,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=Path("bench-results/localizer-calibration"))
     p.add_argument("--cache", default=None, help="folder to keep generated cases in (and reuse them from)")
     p.add_argument("--resume", action="store_true", help="keep the records already in OUT/calibration.jsonl")
+    p.add_argument("--sets", default="nominal,hard", help="sun sets, comma-separated (nominal,hard)")
     p.add_argument("--quick", action="store_true", help="one rocky case per sun set at 15 m (checks it runs)")
 
     def body() -> int:
@@ -94,7 +96,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             log.write_text("")
         done = {_key(r) for r in records}
         kinds, per_kind, radius = (("rocky",), 1, 15.0) if args.quick else (KINDS, args.per_kind, args.radius)
-        cases = [c for c in case_list("calibration", per_kind, kinds) if c not in done]
+        sets = args.sets.split(",")
+        if not set(sets) <= {"nominal", "hard"}:
+            p.error(f"--sets: nominal and/or hard, got {args.sets!r}")
+        cases = [c for c in case_list("calibration", per_kind, kinds) if c not in done and c[1] in sets]
 
         def sink(recs: list[dict[str, Any]]) -> None:
             records.extend(recs)

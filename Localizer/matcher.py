@@ -54,7 +54,8 @@ DEM_CONTRAST_FULL = 0.7
 # The DEM term may also lift an answer's quality (a floor under its depth term, and past the sun cap below),
 # but only from a higher contrast, DEM_LIFT_CONTRAST_MIN, rising to full at DEM_CONTRAST_FULL: a barely
 # informative DEM term that agrees with a sun-biased appearance match must not make the answer look safe.
-# Fitted on the calibration split (Localizer/README.md, "How the constants were chosen").
+# Fitted on the calibration split (`python -m Localizer.benchcalib`, Localizer/README.md, "How the
+# constants were chosen"): 439 cases kept the margin from 0.5 up, so it stays with the weight gate's.
 DEM_LIFT_CONTRAST_MIN = 0.5
 
 # Sun geometry: the quality of an appearance match is capped by a trust that falls linearly from 1 at

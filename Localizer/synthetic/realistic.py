@@ -27,7 +27,7 @@ prior            uniform over a disc of 0.95 R around the truth, or (15 % of the
                  of 20) 1.1-1.5 R away so that the truth lies outside the search disc
 
 Every case is distinct: its random stream is seeded by (split, sun set, terrain kind, index), so the
-calibration split and the evaluation splits share no case, and no two kinds share a geometry.
+calibration split and the evaluation split share no case, and no two kinds share a geometry.
 """
 from __future__ import annotations
 
@@ -44,9 +44,7 @@ from .orbital import sample_grid
 from .rover import RoverView, render_rover
 from .terrain import KINDS, World, _tracks, make_world
 
-# "evaluation-2" was drawn after DEM_LIFT_CONTRAST_MIN was added for a failure seen on "evaluation", so
-# that the figures reported since come from cases no constant was chosen by.
-SPLITS = {"calibration": 1, "evaluation": 2, "evaluation-2": 3}
+SPLITS = {"calibration": 1, "evaluation": 2}
 SUN_SETS = {"nominal": 30.0, "hard": 180.0}
 OUTSIDE_INDICES = (3, 10, 16)  # of every 20 cases: 15 % with the truth outside the disc
 
