@@ -1,7 +1,7 @@
 """Timing, memory and map sizes of the localizer, measured honestly.
 
 ``fresh_timing`` runs ``python -m Localizer.benchtiming`` in a fresh process with one thread (OMP, BLAS and
-FFT threads 1), so no warm cache, import or memory of the benchmark process is counted; peak memory is
+OpenCV threads 1), so no warm cache, import or memory of the benchmark process is counted; peak memory is
 the child's own VmHWM (``ru_maxrss`` would report a parent's peak, carried across fork and exec).
 Wall time and process CPU time are both reported: on a shared machine the CPU time is the fairer
 single-core figure.
@@ -42,6 +42,8 @@ def _time(fn, reps: int) -> tuple[float, float]:
 
 def measure(quick: bool) -> dict[str, Any]:
     """Median runtimes of each method at 30 m (census also at 100 m, with map holes and relit)."""
+    import cv2
+    cv2.setNumThreads(1)  # the FFTs are OpenCV's, whose own thread pool would share the work out
     from . import match
     from .model import OrbitalMap
     from .synthetic import make_case

@@ -4,6 +4,7 @@ claims a session it does not have."""
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -102,6 +103,9 @@ def wait_subscribed(follower: subprocess.Popen, socket_path: str, timeout: float
     histories right after it connects, and what the GDS publishes before that, it never sees.
     Waiting for the connection (seen by ``ss``: the publisher's accepted socket, its peer one
     of the follower's) is what a fixed sleep guessed at, beside a busy core too."""
+    if shutil.which("ss") is None:      # iproute2 missing: a guess instead of a sight
+        time.sleep(30)
+        return follower.poll() is None
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline and follower.poll() is None:
         listing = subprocess.run(["ss", "-x", "-H", "state", "established", "src", socket_path],
