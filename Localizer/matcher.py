@@ -273,6 +273,11 @@ class Decision:
     confidence: confidence.ConfidenceModel
 
 
+def _ramp(x: float, lo: float, hi: float) -> float:
+    """0 at or below lo, rising linearly to 1 at hi (a step at lo when hi <= lo)."""
+    return float(np.clip((x - lo) / max(hi - lo, 1e-9), 0.0, 1.0))
+
+
 def decide(surf: Surfaces, params: Decision, t_start: float | None = None) -> MatchResult:
     """Combine the surfaces, find the minimum, refine it and judge it.
 
@@ -289,11 +294,8 @@ def decide(surf: Surfaces, params: Decision, t_start: float | None = None) -> Ma
         dem = None
     if dem is not None:
         dem_contrast = _contrast(dem, disk)
-        span = max(params.dem_contrast_full - params.dem_contrast_min, 1e-9)
-        dem_trust = float(np.clip((dem_contrast - params.dem_contrast_min) / span, 0.0, 1.0))
-        lift_span = params.dem_contrast_full - params.dem_lift_contrast_min
-        dem_lift = (float(np.clip((dem_contrast - params.dem_lift_contrast_min) / lift_span, 0.0, 1.0))
-                    if lift_span > 1e-9 else float(dem_contrast >= params.dem_contrast_full))
+        dem_trust = _ramp(dem_contrast, params.dem_contrast_min, params.dem_contrast_full)
+        dem_lift = _ramp(dem_contrast, params.dem_lift_contrast_min, params.dem_contrast_full)
         if params.gate_dem:
             wd *= dem_trust
             if wd == 0.0 and app is not None:
