@@ -55,11 +55,20 @@ def test_the_program_sees_only_its_input_output_program_and_the_interpreter(intr
     for path in seen["seen"]:
         assert path.startswith("/input") or path in view.links or \
             any(m.startswith(path + "/") for m in expected), path
-    # Nothing of the host beyond that: not the storage, not the test's files, no /proc, /etc, /tmp.
+    # Nothing of the host beyond that: not the storage, not the test's files, no /proc, /etc, /tmp
+    # (but for the interpreter's own view, wherever the clone and its venv are: /tmp/clone/.venv).
     everything = seen["seen"] + seen["mounts"]
-    for absent in (str(rig.storage), str(rig.folder / "host-secret.txt"), "/proc", "/etc/passwd",
-                   "/tmp", "/sys", "/home", "/usr/bin", "/bin/sh"):
-        assert not any(p == absent or p.startswith(absent + "/") for p in everything), absent
+
+    def under(path: str, root: str) -> bool:
+        return path == root or path.startswith(root + "/")
+
+    def of_the_view(path: str) -> bool:
+        return any(under(path, m) or m.startswith(path + "/") for m in view.binds)
+
+    for absent in (str(rig.storage), str(rig.folder / "host-secret.txt")):
+        assert not any(under(p, absent) for p in everything), absent
+    for absent in ("/proc", "/etc/passwd", "/tmp", "/sys", "/home", "/usr/bin", "/bin/sh"):
+        assert not any(under(p, absent) and not of_the_view(p) for p in everything), absent
 
 
 def test_the_limits_affinity_and_scheduling_class_apply(introspection):
