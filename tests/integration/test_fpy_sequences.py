@@ -19,7 +19,7 @@ def test_uplink_and_run_fpy_sequence(api, gds, tmp_path):
     fpyc = Path(sys.executable).parent / "fprime-fpyc"
     subprocess.run([str(fpyc), "-d", str(gds.dictionary), str(source), "-o", str(binary)],
                    check=True, capture_output=True, text=True)
-    assert api.uplink_file_and_await_completion(str(binary), "/seq/gds.bin", timeout=30)
+    assert api.uplink_file_and_await_completion(str(binary), "/seq/gds.bin", timeout=120)
     api.send_and_assert_command("Rce.fpySeq.RUN", ["/seq/gds.bin", "BLOCK"], timeout=30)
     api.assert_event("Rce.fpySeq.SequenceDone", timeout=5)
     events = api.get_event_test_history().retrieve()

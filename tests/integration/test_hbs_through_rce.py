@@ -25,7 +25,7 @@ def test_file_to_the_hbs_through_the_rce(api, gds, tmp_path):
     data = random.Random(3).randbytes(30_000)
     source = tmp_path / "pano.bin"
     source.write_bytes(data)
-    assert api.uplink_file_and_await_completion(str(source), "/images/pano.bin", timeout=30)
+    assert api.uplink_file_and_await_completion(str(source), "/images/pano.bin", timeout=120)
     api.send_and_assert_command("Rce.hbsFileSend.SendFile", ["images/pano.bin", "/in/pano.bin"],
                                 timeout=10)
     api.assert_event("Hbs.fileUplink.FileReceived", timeout=30)

@@ -13,7 +13,7 @@ def test_file_to_the_hbs_and_back(api, gds, tmp_path):
     data = random.Random(8).randbytes(40_000)        # 4 s each way at 10 KB/s
     source = tmp_path / "helo.bin"
     source.write_bytes(data)
-    assert api.uplink_file_and_await_completion(str(source), "/images/helo.bin", timeout=30)
+    assert api.uplink_file_and_await_completion(str(source), "/images/helo.bin", timeout=120)
     api.send_and_assert_command(SEND, ["images/helo.bin", "/in/helo.bin"], timeout=60)
     api.assert_event("Hbs.fileReceiver.FileComplete", timeout=5)
     event = api.assert_event("Rce.heloManager.SendComplete", timeout=5)

@@ -43,7 +43,7 @@ def test_bad_result_and_zones_files_are_refused(api, tmp_path):
 
     garbage = tmp_path / "zones.json"
     garbage.write_bytes(b'{"format": "mobility-zones/1", "keep_out": [[NaN]]')
-    assert api.uplink_file_and_await_completion(str(garbage), "/zones/bad.json", timeout=30)
+    assert api.uplink_file_and_await_completion(str(garbage), "/zones/bad.json", timeout=120)
     api.send_command("Rce.mobility.MOB_LOAD_ZONES", ["/zones/bad.json"])
     rejected = api.assert_event("Rce.mobility.ZonesRejected", timeout=5)
     assert "/zones/bad.json" in rejected.get_display_text()

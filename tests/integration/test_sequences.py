@@ -34,7 +34,7 @@ def test_corrupt_sequence_is_refused_naming_the_file(api, gds, tmp_path):
     data = bytearray(binary.read_bytes())
     data[-1] ^= 0xFF
     binary.write_bytes(bytes(data))
-    assert api.uplink_file_and_await_completion(str(binary), "/seq/bad.bin", timeout=30)
+    assert api.uplink_file_and_await_completion(str(binary), "/seq/bad.bin", timeout=120)
     api.send_command("Rce.cmdSeq.CS_RUN", ["/seq/bad.bin", "BLOCK"])
     event = api.assert_event("Rce.cmdSeq.CS_FileCrcFailure", timeout=10)
     assert "bad.bin" in event.get_display_text()

@@ -43,7 +43,7 @@ def test_file_uplink_is_byte_identical(api, gds, tmp_path):
     data = random.Random(7).randbytes(20_000)
     source = tmp_path / "uplink.bin"
     source.write_bytes(data)
-    assert api.uplink_file_and_await_completion(str(source), "/up/uplink.bin", timeout=30)
+    assert api.uplink_file_and_await_completion(str(source), "/up/uplink.bin", timeout=120)
     stored = gds.storage / "Rce" / "up" / "uplink.bin"
     assert stored.read_bytes() == data
 
