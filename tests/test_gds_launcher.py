@@ -205,7 +205,7 @@ def test_a_launcher_started_with_sigint_ignored_still_stops_its_gds_on_sigint(tm
         assert gds and not any(ignores_sigint(pid) for pid in gds)
         launcher.send_signal(signal.SIGINT)
         assert launcher.wait(60) == 0
-        assert not any(os.path.exists(f"/proc/{pid}") and _ppid(pid) not in (None, 0) for pid in gds)
+        assert all(_ppid(pid) is None for pid in gds)   # gone, none of them orphaned
     finally:
         stop(launcher)
 
