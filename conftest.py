@@ -19,11 +19,11 @@ def pytest_addoption(parser):
 
 
 def pytest_configure(config):
-    if hasattr(config, "workerinput"):
-        # A pytest-xdist worker starts with SIGINT ignored, and every program a test starts would
-        # inherit that: a follower such as `fprime-cli events` then outlives the SIGINT that
-        # ends it (Ctrl-C in a terminal). Tests start programs as a terminal would.
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+    # A pytest-xdist worker starts with SIGINT ignored, and so does a run started in the background
+    # (a shell's `&`, nohup, some CI runners); every program a test starts would inherit that, and a
+    # follower such as `fprime-cli events` would outlive the SIGINT that ends it (Ctrl-C in a
+    # terminal). Tests start programs as a terminal would.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     config.addinivalue_line(
         "markers", "bench: a benchmark's quick mode or a long localizer run (deselect with "
                    "-m 'not bench'; the default run includes them)")
