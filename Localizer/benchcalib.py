@@ -20,7 +20,8 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from .bench import _key, _load_records, _single_thread, case_list, run_cases
+from .bench import _finite_or_none, _key, _load_records, _single_thread, case_list, run_cases
+from .stereo.io import write_json_atomic
 from .synthetic.terrain import KINDS
 
 CANDIDATES = (0.50, 0.55, 0.60, 0.65)
@@ -45,7 +46,7 @@ def calibrate_case(split: str, sun_set: str, kind: str, index: int, radius: floa
                     "truth_inside": case.truth_inside,
                     "error_m": math.hypot(r.easting - case.truth[0], r.northing - case.truth[1]),
                     "quality": r.quality, "ambiguous": bool(r.ambiguous), "uncertainty_m": r.uncertainty_m,
-                    "dem_contrast": r.dem_contrast if math.isfinite(r.dem_contrast) else None,
+                    "dem_contrast": _finite_or_none(r.dem_contrast),
                     "sun_azimuth_difference_deg": case.sun_azimuth_difference_deg})
     return out
 
@@ -112,10 +113,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         for row in rows:
             print(json.dumps(row))
         print(f"chosen DEM_LIFT_CONTRAST_MIN: {chosen}")
-        tmp = args.out / "calibration.json.tmp"
-        tmp.write_text(json.dumps({"rows": rows, "chosen": chosen, "per_kind": per_kind, "kinds": list(kinds),
-                                   "radius_m": radius}, indent=1))
-        tmp.replace(args.out / "calibration.json")
+        write_json_atomic(args.out / "calibration.json", {"rows": rows, "chosen": chosen, "per_kind": per_kind,
+                                                          "kinds": list(kinds), "radius_m": radius})
         return 0
 
     return run_cli(body)
